@@ -1,0 +1,216 @@
+"""The fragment stage: the blending of bump colour onto the Gouraud colour.
+
+``fragment_stage_fixed`` is the specification of the RTL, bit for bit;
+``fragment_stage_float`` is the same algorithm in float64. Both follow the
+paper's equation
+
+    C = (C_g + Σ fd_i k_i Ld_i) · T + Σ fs_i k_i Ls_i      (diffuse-texture-specular)
+    C = (C_g + Σ (fd_i + fs_i) k_i Lc_i) · T               (texture-blend, classic)
+
+with ``fd_i = max(B·L_i, 0)`` and ``fs_i = max(B·H_i, 0)^s``. Every stage is a
+small function over whole arrays; the only Python loop runs over the light
+slots (at most 8), never over fragments. ``docs/numerics.md`` gives the format
+of every value and the error each stage adds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .config import EngineConfig
+from .fixedpoint import mul_unorm, round_shift
+from .records import FloatFragmentStream, FragmentStream, check_stream
+
+__all__ = [
+    "fragment_stage_fixed", "fragment_stage_float", "fetch_normals", "raw_dot",
+    "diffuse_intensity", "power_address", "specular_intensity", "modulate_k",
+    "combine_fixed", "unperturbed_mask", "light_enables", "STAT_NAMES",
+]
+
+# Counters of the events the fixed stage can report (coverage for the testbenches).
+STAT_NAMES = (
+    "fragments", "skipped_unperturbed", "diffuse_clamp_zero", "diffuse_clamp_one",
+    "specular_clamp_zero", "power_addr_clamp", "k_saturate", "diffuse_saturate",
+    "final_saturate",
+)
+
+_CHUNK = 1 << 18  # fragments per pass: keeps the temporaries cache-sized
+
+
+# --- stages, fixed point --------------------------------------------------------------------
+
+def fetch_normals(cfg: EngineConfig, fragments, palette):
+    """Bump normal codes (N, 3): the palette entry or the fragment's own normal."""
+    if cfg.normal_source == "palette":
+        return np.asarray(palette, dtype=np.int64)[fragments["index"].astype(np.intp)]
+    return fragments["normal"].astype(np.int64)
+
+
+def unperturbed_mask(cfg: EngineConfig, normals):
+    """Fragments whose normal is the unperturbed (0, 0, 1) code."""
+    top = cfg.normal_one - 1
+    return (normals[:, 0] == 0) & (normals[:, 1] == 0) & (normals[:, 2] == top)
+
+
+def raw_dot(normals, vectors):
+    """B·V as an exact integer with ``dot_frac_bits`` fraction bits, per fragment."""
+    return (normals[:, 0] * vectors[:, 0] + normals[:, 1] * vectors[:, 1]
+            + normals[:, 2] * vectors[:, 2])
+
+
+def diffuse_intensity(cfg: EngineConfig, dot, counted=None, stats=None):
+    """``fd = min(round(max(B·L, 0)), 1.0)`` in U1.f.
+
+    ``counted`` masks the fragments whose clamp events go into ``stats``.
+    """
+    fd = round_shift(np.maximum(dot, 0), cfg.dot_frac_bits - cfg.intensity_frac_bits)
+    if stats is not None:
+        _count(stats, "diffuse_clamp_zero", counted & (dot < 0))
+        _count(stats, "diffuse_clamp_one", counted & (fd > cfg.intensity_one))
+    return np.minimum(fd, cfg.intensity_one)
+
+
+def power_address(cfg: EngineConfig, dot, counted=None, stats=None):
+    """Power-table address ``round(max(B·H, 0) · (2**a - 1))``, saturated to the last entry."""
+    last = cfg.power_entries - 1
+    addr = round_shift(np.maximum(dot, 0) * last, cfg.dot_frac_bits)
+    if stats is not None:
+        _count(stats, "specular_clamp_zero", counted & (dot < 0))
+        _count(stats, "power_addr_clamp", counted & (addr > last))
+    return np.minimum(addr, last)
+
+
+def specular_intensity(cfg: EngineConfig, tables, table_of, addr):
+    """``fs`` in U1.f: entry ``addr`` of power table ``table_of`` (U1.(d-1)), widened without loss."""
+    entries = np.asarray(tables, dtype=np.int64)[table_of, addr]
+    return entries << (cfg.intensity_frac_bits - cfg.power_data_bits + 1)
+
+
+def modulate_k(cfg: EngineConfig, intensity, k, counted=None, stats=None):
+    """``round(I · k)`` in U1.f; k codes above 1.0 saturate to 1.0."""
+    k = np.asarray(k, dtype=np.int64)
+    if stats is not None:
+        _count(stats, "k_saturate", counted & (k > cfg.k_one))
+    return round_shift(intensity * np.minimum(k, cfg.k_one), cfg.k_bits - 1)
+
+
+def light_enables(cfg: EngineConfig, enable_bits, skip):
+    """(N, n) booleans: slot i enabled for the fragment's triangle and the fragment not skipped."""
+    slots = (np.asarray(enable_bits, dtype=np.int64)[:, None] >> np.arange(cfg.n_lights)) & 1
+    return (slots == 1) & ~skip[:, None]
+
+
+def combine_fixed(cfg: EngineConfig, gouraud, texel, acc_d, acc_s, stats=None):
+    """The blend of both sums with the Gouraud colour and the texel, with final saturation."""
+    f, cmax, cb = cfg.intensity_frac_bits, cfg.color_max, cfg.color_bits
+    g = gouraud.astype(np.int64)
+    t = texel.astype(np.int64)
+    if cfg.pipeline_order == "diffuse-texture-specular":
+        lit = round_shift((g << f) + acc_d, f)
+        _count(stats, "diffuse_saturate", lit > cmax)
+        lit = np.minimum(lit, cmax)
+        textured = mul_unorm(lit, t, cb)
+        out = round_shift((textured << f) + acc_s, f)
+    else:
+        lit = round_shift((g << f) + acc_d + acc_s, f)
+        _count(stats, "diffuse_saturate", lit > cmax)
+        out = mul_unorm(np.minimum(lit, cmax), t, cb)
+    _count(stats, "final_saturate", out > cmax)
+    return np.minimum(out, cmax)
+
+
+def _count(stats, name, mask):
+    if stats is not None:
+        stats[name] = stats.get(name, 0) + int(np.count_nonzero(mask))
+
+
+# --- the whole stage -------------------------------------------------------------------------
+
+def fragment_stage_fixed(stream: FragmentStream, stats: dict | None = None):
+    """Colours (N, 3) uint16 of every fragment of ``stream``, exactly as the RTL computes them.
+
+    ``stats``, if given, is a dict that receives event counts (see ``STAT_NAMES``)
+    and ``lights_enabled``, a histogram of enabled light slots per fragment.
+    """
+    check_stream(stream)
+    frags = stream.fragments
+    out = np.empty((len(frags), 3), dtype=np.uint16)
+    if stats is not None:
+        for name in STAT_NAMES:
+            stats.setdefault(name, 0)
+        stats.setdefault("lights_enabled", [0] * (stream.cfg.n_lights + 1))
+    for start in range(0, len(frags), _CHUNK):
+        part = frags[start:start + _CHUNK]
+        out[start:start + len(part)] = _fixed_chunk(stream, part, stats)
+    return out
+
+
+def _fixed_chunk(stream, frags, stats):
+    cfg = stream.cfg
+    tri = stream.triangles
+    t = frags["triangle"].astype(np.intp)
+    normals = fetch_normals(cfg, frags, stream.palette)
+    skip = unperturbed_mask(cfg, normals) if cfg.skip_unperturbed else np.zeros(len(frags), bool)
+    enabled = light_enables(cfg, tri["enable"][t], skip)
+    tables = np.asarray(stream.power_tables, dtype=np.int64)
+    table_of = tri["power_table"][t].astype(np.intp)
+    acc_d = np.zeros((len(frags), 3), dtype=np.int64)
+    acc_s = np.zeros((len(frags), 3), dtype=np.int64)
+    for i in range(cfg.n_lights):
+        on = enabled[:, i]
+        k = tri["k"][t, i]
+        _count(stats, "k_saturate", on & (k > cfg.k_one))
+        if cfg.diffuse_unit:
+            dot = raw_dot(normals, tri["light"][t, i].astype(np.int64))
+            fd = diffuse_intensity(cfg, dot, on, stats)
+            fdk = modulate_k(cfg, fd, k) * on
+            acc_d += fdk[:, None] * tri["diffuse_color"][t, i].astype(np.int64)
+        if cfg.specular_unit:
+            dot = raw_dot(normals, tri["half"][t, i].astype(np.int64))
+            fs = specular_intensity(cfg, tables, table_of, power_address(cfg, dot, on, stats))
+            fsk = modulate_k(cfg, fs, k) * on
+            acc_s += fsk[:, None] * tri["specular_color"][t, i].astype(np.int64)
+    if stats is not None:
+        stats["fragments"] += len(frags)
+        stats["skipped_unperturbed"] += int(np.count_nonzero(skip))
+        hist = np.bincount(enabled.sum(axis=1), minlength=cfg.n_lights + 1)
+        stats["lights_enabled"] = [a + int(b) for a, b in zip(stats["lights_enabled"], hist)]
+    return combine_fixed(cfg, frags["gouraud"], frags["texel"], acc_d, acc_s, stats)
+
+
+# --- float64 -----------------------------------------------------------------------------------
+
+def fragment_stage_float(stream: FloatFragmentStream):
+    """Colours (N, 3) float64 in [0, 1]: the same algorithm without quantization.
+
+    Powers are exact (``x**s``, with ``0**0 = 1``), nothing is rounded, and
+    values saturate at 1.0 exactly where the fixed stage saturates.
+    """
+    cfg = stream.cfg
+    frags, tri = stream.fragments, stream.triangles
+    t = frags["triangle"].astype(np.intp)
+    normals = frags["normal"]
+    skip = np.zeros(len(frags), bool)
+    if cfg.skip_unperturbed:
+        skip = (normals[:, 0] == 0) & (normals[:, 1] == 0) & (normals[:, 2] == 1)
+    enabled = light_enables(cfg, tri["enable"][t], skip)
+    shininess = tri["shininess"][t]
+    acc_d = np.zeros((len(frags), 3))
+    acc_s = np.zeros((len(frags), 3))
+    for i in range(cfg.n_lights):
+        on = enabled[:, i]
+        k = np.minimum(tri["k"][t, i], 1.0)
+        if cfg.diffuse_unit:
+            fd = np.clip(np.einsum("ij,ij->i", normals, tri["light"][t, i]), 0.0, 1.0)
+            acc_d += (fd * k * on)[:, None] * tri["diffuse_color"][t, i]
+        if cfg.specular_unit:
+            x = np.clip(np.einsum("ij,ij->i", normals, tri["half"][t, i]), 0.0, 1.0)
+            fs = np.power(x, shininess)
+            acc_s += (fs * k * on)[:, None] * tri["specular_color"][t, i]
+    return combine_float(cfg, frags["gouraud"], frags["texel"], acc_d, acc_s)
+
+
+def combine_float(cfg: EngineConfig, gouraud, texel, acc_d, acc_s):
+    if cfg.pipeline_order == "diffuse-texture-specular":
+        return np.minimum(np.minimum(gouraud + acc_d, 1.0) * texel + acc_s, 1.0)
+    return np.minimum(gouraud + acc_d + acc_s, 1.0) * texel

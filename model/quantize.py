@@ -1,0 +1,60 @@
+"""From float records to the engine's codes: what the geometry stage sends.
+
+The rasterizer quantizes its own Gouraud colours through the colour DDA; these
+functions quantize everything else a float stream holds, with the rounding
+of ``fixedpoint`` (half up, symmetric saturation for signed codes).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .config import EngineConfig
+from .fixedpoint import signed_code, unorm_code
+from .power_table import power_table
+from .records import FloatFragmentStream, FragmentStream, fragment_dtype, triangle_dtype
+
+__all__ = ["quantize_triangles", "quantize_fragments", "quantize_stream", "table_per_shininess"]
+
+
+def table_per_shininess(cfg: EngineConfig, shininess):
+    """Power tables for the distinct shininess values, and each triangle's table index."""
+    values, index = np.unique(np.asarray(shininess, dtype=np.float64), return_inverse=True)
+    tables = np.array([power_table(cfg, s) for s in values], dtype=np.int64).reshape(len(values), cfg.power_entries)
+    return tables, index.astype(np.int32)
+
+
+def quantize_triangles(cfg: EngineConfig, float_triangles):
+    """Fixed bump states, power tables and table indices from float bump states."""
+    ft = float_triangles
+    tri = np.zeros(len(ft), dtype=triangle_dtype(cfg))
+    tri["light"] = signed_code(ft["light"], cfg.vector_bits)
+    tri["half"] = signed_code(ft["half"], cfg.vector_bits)
+    tri["diffuse_color"] = unorm_code(ft["diffuse_color"], cfg.color_max)
+    tri["specular_color"] = unorm_code(ft["specular_color"], cfg.color_max)
+    tri["k"] = unorm_code(ft["k"], cfg.k_one)
+    tri["enable"] = ft["enable"]
+    tables, tri["power_table"] = table_per_shininess(cfg, ft["shininess"])
+    return tri, tables
+
+
+def quantize_fragments(cfg: EngineConfig, float_fragments, palette_indices=None):
+    """Fixed fragments: Gouraud colour and texel to codes, normals to codes (or palette indices)."""
+    ff = float_fragments
+    frag = np.zeros(len(ff), dtype=fragment_dtype(cfg))
+    for name in ("triangle", "x", "y"):
+        frag[name] = ff[name]
+    frag["gouraud"] = unorm_code(ff["gouraud"], cfg.color_max)
+    frag["texel"] = unorm_code(ff["texel"], cfg.color_max)
+    if cfg.normal_source == "direct":
+        frag["normal"] = signed_code(ff["normal"], cfg.normal_bits)
+    else:
+        frag["index"] = palette_indices
+    return frag
+
+
+def quantize_stream(float_stream: FloatFragmentStream, palette=None, palette_indices=None) -> FragmentStream:
+    cfg = float_stream.cfg
+    tri, tables = quantize_triangles(cfg, float_stream.triangles)
+    frag = quantize_fragments(cfg, float_stream.fragments, palette_indices)
+    return FragmentStream(cfg, tri, frag, tables, palette)

@@ -1,0 +1,163 @@
+"""The records of the fragment stream: the contract between model and RTL.
+
+A rasterizer with the bump engine sends, in order, per triangle one *bump
+state* record and then that triangle's fragments. The same records feed the
+model's fragment stage and the RTL, so a mismatch can only be a difference in
+the fragment stage, never in what was fed.
+
+Fixed-point records hold integer codes in the formats of ``docs/numerics.md``;
+float records hold the same quantities as float64 (unit vectors, colours in
+[0, 1]) for the ``float`` rendering.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import EngineConfig
+from .errors import GbumpError
+
+__all__ = [
+    "triangle_dtype", "fragment_dtype", "float_triangle_dtype", "float_fragment_dtype",
+    "FragmentStream", "FloatFragmentStream", "check_stream",
+]
+
+
+def triangle_dtype(cfg: EngineConfig) -> np.dtype:
+    """Bump state of one triangle, fixed point.
+
+    Fields
+    ------
+    light, half : int32 (n_lights, 3)
+        L_i and H_i in bump vector space, signed ``vector_bits`` codes.
+    diffuse_color, specular_color : uint16 (n_lights, 3)
+        Light colour times the material's diffuse / specular colour, ``color_bits`` codes.
+    k : uint32 (n_lights,)
+        Spot/attenuation factor, unsigned ``k_bits`` codes with 1.0 = 2**(k_bits-1);
+        codes above 1.0 saturate to 1.0.
+    enable : uint16
+        Bit i enables light slot i for this triangle.
+    power_table : int32
+        Which of the stream's power tables this triangle's shininess uses.
+    """
+    n = cfg.n_lights
+    return np.dtype([
+        ("light", np.int32, (n, 3)),
+        ("half", np.int32, (n, 3)),
+        ("diffuse_color", np.uint16, (n, 3)),
+        ("specular_color", np.uint16, (n, 3)),
+        ("k", np.uint32, (n,)),
+        ("enable", np.uint16),
+        ("power_table", np.int32),
+    ])
+
+
+def fragment_dtype(cfg: EngineConfig) -> np.dtype:
+    """One fragment, fixed point.
+
+    Fields
+    ------
+    triangle : int32
+        Index of its triangle's bump state; non-decreasing along the stream.
+    x, y : int32
+        Pixel position (the frame buffer's, not the RTL's).
+    gouraud, texel : uint16 (3,)
+        Interpolated Gouraud colour and texel, ``color_bits`` codes.
+    normal : int32 (3,)
+        Bump normal, signed ``normal_bits`` codes (``normal_source = "direct"``).
+    index : uint16
+        Palette index (``normal_source = "palette"``).
+    """
+    return np.dtype([
+        ("triangle", np.int32),
+        ("x", np.int32),
+        ("y", np.int32),
+        ("gouraud", np.uint16, (3,)),
+        ("texel", np.uint16, (3,)),
+        ("normal", np.int32, (3,)),
+        ("index", np.uint16),
+    ])
+
+
+def float_triangle_dtype(cfg: EngineConfig) -> np.dtype:
+    """Bump state of one triangle in float64; ``shininess`` replaces the table index."""
+    n = cfg.n_lights
+    return np.dtype([
+        ("light", np.float64, (n, 3)),
+        ("half", np.float64, (n, 3)),
+        ("diffuse_color", np.float64, (n, 3)),
+        ("specular_color", np.float64, (n, 3)),
+        ("k", np.float64, (n,)),
+        ("enable", np.uint16),
+        ("shininess", np.float64),
+    ])
+
+
+def float_fragment_dtype(cfg: EngineConfig) -> np.dtype:
+    return np.dtype([
+        ("triangle", np.int32),
+        ("x", np.int32),
+        ("y", np.int32),
+        ("gouraud", np.float64, (3,)),
+        ("texel", np.float64, (3,)),
+        ("normal", np.float64, (3,)),
+    ])
+
+
+@dataclass
+class FragmentStream:
+    """Everything the fragment stage (model or RTL) receives for one frame.
+
+    Attributes
+    ----------
+    cfg : EngineConfig
+    triangles : ndarray of ``triangle_dtype(cfg)``
+    fragments : ndarray of ``fragment_dtype(cfg)``, ordered by triangle
+    power_tables : int64 ndarray (tables, 2**power_addr_bits)
+        The power tables the triangles select; loaded into the RTL's power
+        table whenever the selection changes, as a driver would.
+    palette : int64 ndarray (2**palette_index_bits, 3) or None
+        Bump palette codes (palette mode only).
+    """
+
+    cfg: EngineConfig
+    triangles: np.ndarray
+    fragments: np.ndarray
+    power_tables: np.ndarray
+    palette: np.ndarray | None = None
+
+
+@dataclass
+class FloatFragmentStream:
+    """The float64 counterpart of :class:`FragmentStream` (no tables: exact powers)."""
+
+    cfg: EngineConfig
+    triangles: np.ndarray
+    fragments: np.ndarray
+
+
+def check_stream(stream: FragmentStream) -> None:
+    """Reject a stream the hardware cannot take, with a one-line reason."""
+    cfg, tri, frag = stream.cfg, stream.triangles, stream.fragments
+    if tri.dtype != triangle_dtype(cfg) or frag.dtype != fragment_dtype(cfg):
+        raise GbumpError("fragment stream: record layout does not match the configuration")
+    tables = np.asarray(stream.power_tables)
+    if tables.ndim != 2 or tables.shape[1] != cfg.power_entries:
+        raise GbumpError(f"fragment stream: power tables must have shape (T, {cfg.power_entries}), not {tables.shape}")
+    if tables.size and (tables.min() < 0 or tables.max() >= 1 << cfg.power_data_bits):
+        raise GbumpError(f"fragment stream: power-table entries must fit {cfg.power_data_bits} unsigned bits")
+    if len(tri) and (tri["power_table"].min() < 0 or tri["power_table"].max() >= len(tables)):
+        raise GbumpError("fragment stream: a triangle selects a power table that does not exist")
+    if len(frag):
+        t = frag["triangle"]
+        if t.min() < 0 or t.max() >= len(tri):
+            raise GbumpError("fragment stream: a fragment names a triangle that does not exist")
+        if np.any(np.diff(t) < 0):
+            raise GbumpError("fragment stream: fragments are not ordered by triangle")
+    if cfg.normal_source == "palette":
+        if stream.palette is None or np.shape(stream.palette) != (cfg.palette_entries, 3):
+            raise GbumpError(f"fragment stream: palette mode needs a palette of shape ({cfg.palette_entries}, 3)")
+        if len(frag) and frag["index"].max() >= cfg.palette_entries:
+            raise GbumpError("fragment stream: a palette index is out of range")

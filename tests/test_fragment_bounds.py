@@ -1,0 +1,138 @@
+"""Fixed against float, stage by stage: within the documented bound, and the bound is reached."""
+
+import numpy as np
+import pytest
+
+from gbump.model.bounds import fragment_error_bound, power_modulus
+from gbump.model.config import EngineConfig
+from gbump.model.fixedpoint import decode_signed, signed_code
+from gbump.model.fragment import (diffuse_intensity, fragment_stage_fixed, fragment_stage_float,
+                                  power_address, raw_dot, specular_intensity)
+from gbump.model.power_table import power_table
+from gbump.model.quantize import quantize_stream
+from gbump.model.records import FloatFragmentStream, float_fragment_dtype, float_triangle_dtype
+from gbump.testbench.stimulus import random_stream, unit
+
+CONFIGS = [
+    EngineConfig(normal_source="direct"),
+    EngineConfig(normal_source="direct", normal_bits=6, vector_bits=8, intensity_frac_bits=8,
+                 power_addr_bits=6, power_data_bits=7, k_bits=5),
+    EngineConfig(normal_source="direct", normal_bits=16, vector_bits=16, power_addr_bits=10,
+                 intensity_frac_bits=14, power_data_bits=12, pipeline_order="texture-blend"),
+]
+
+
+def worst_case_dot_inputs(cfg, count, rng):
+    """Normals with one saturated component and two rounding down by almost half an LSB,
+    and vectors along the opposite of the normal's quantization error: the dot
+    product's error is then |e_B| |V|, the bound's worst case."""
+    lsb = 2.0 ** -(cfg.normal_bits - 1)
+    m = rng.integers(1, 4, count)
+    u = (m + 0.5 - 1e-6) * lsb
+    normals = np.stack([np.sqrt(1 - 2 * u * u), u, u], axis=1)
+    error = decode_signed(signed_code(normals, cfg.normal_bits), cfg.normal_bits) - normals
+    vectors = unit(-error + rng.normal(scale=1e-9, size=error.shape))
+    return normals, vectors
+
+
+@pytest.mark.parametrize("cfg", CONFIGS, ids=lambda c: f"nb{c.normal_bits}")
+def test_dot_stage_within_bound_and_tight(cfg):
+    rng = np.random.default_rng(1)
+    bound = fragment_error_bound(cfg, 1.0)
+    normals = unit(rng.normal(size=(200_000, 3)))
+    vectors = unit(rng.normal(size=(200_000, 3)))
+    worst_n, worst_v = worst_case_dot_inputs(cfg, 1000, rng)
+    normals, vectors = np.vstack([normals, worst_n]), np.vstack([vectors, worst_v])
+    b = signed_code(normals, cfg.normal_bits)
+    v = signed_code(vectors, cfg.vector_bits)
+    assert np.linalg.norm(decode_signed(b, cfg.normal_bits) - normals, axis=1).max() <= bound.normal
+    dot = raw_dot(b, v)
+    err = np.abs(dot / 2.0 ** cfg.dot_frac_bits - np.einsum("ij,ij->i", normals, vectors))
+    assert err.max() <= bound.dot
+    # Reached where the normal's error dominates (the default); where normal and
+    # vector widths are close, both errors cannot be worst at once.
+    tight = 0.95 if cfg.vector_bits - cfg.normal_bits >= 6 else 0.65
+    assert err.max() >= tight * bound.dot
+    fd = diffuse_intensity(cfg, dot) / cfg.intensity_one
+    fd_err = np.abs(fd - np.clip(np.einsum("ij,ij->i", normals, vectors), 0, 1))
+    assert fd_err.max() <= bound.diffuse
+    assert fd_err.max() >= 0.8 * tight * bound.diffuse
+
+
+@pytest.mark.parametrize("cfg", CONFIGS, ids=lambda c: f"a{c.power_addr_bits}")
+@pytest.mark.parametrize("shininess", [0.0, 0.5, 1.0, 8.0, 32.0, 128.0])
+def test_power_table_stage_within_bound_and_tight(cfg, shininess):
+    table = power_table(cfg, shininess)[None, :]
+    x = np.concatenate([np.linspace(0, 1, 100_001), 1 - np.linspace(0, 4, 4001) / cfg.power_entries])
+    dot = np.floor(x * 2.0 ** cfg.dot_frac_bits).astype(np.int64)
+    exact = (dot / 2.0 ** cfg.dot_frac_bits) ** shininess
+    fs = specular_intensity(cfg, table, np.zeros(len(x), np.intp), power_address(cfg, dot)) / cfg.intensity_one
+    err = np.abs(fs - exact)
+    # With an exact dot product only the address rounding and the entry rounding remain.
+    entry = 2.0 ** -cfg.power_data_bits if shininess else 0.0
+    bound = entry + power_modulus(shininess, 0.5 / (cfg.power_entries - 1))
+    assert err.max() <= bound
+    if shininess == 0:
+        assert bound == 0.0
+    else:
+        assert err.max() >= 0.8 * bound
+
+
+def test_specular_bound_includes_the_dot_error():
+    cfg = CONFIGS[0]
+    b = fragment_error_bound(cfg, 32.0)
+    assert b.specular == pytest.approx(2.0 ** -cfg.power_data_bits
+                                       + power_modulus(32.0, b.dot + 0.5 / (cfg.power_entries - 1)))
+    assert fragment_error_bound(cfg, 64.0).specular > b.specular
+    assert fragment_error_bound(cfg.replace(power_addr_bits=10), 32.0).specular < b.specular
+
+
+@pytest.mark.parametrize("cfg", CONFIGS + [EngineConfig()], ids=lambda c: f"{c.normal_source}-{c.pipeline_order}-{c.normal_bits}")
+def test_whole_stage_within_bound_on_random_streams(cfg):
+    fixed, floats = random_stream(cfg, 60_000, 300, seed=3, color_max=0.6)
+    out = fragment_stage_fixed(fixed)
+    ref = fragment_stage_float(floats) * cfg.color_max
+    shininess = floats.triangles["shininess"][floats.fragments["triangle"]]
+    for s in np.unique(shininess):
+        rows = shininess == s
+        assert np.abs(out[rows] - ref[rows]).max() <= fragment_error_bound(cfg, s).output_lsb
+
+
+def aligned_diffuse_stream(cfg, count, rng):
+    """The worst case of the diffuse sum: every light slot holds the same light, the
+    normal's three components all round by almost half an LSB, the light points
+    against that error, each light adds under 1/n (so nothing saturates), and the
+    light colour sits half an LSB under a code."""
+    n, lsb = cfg.n_lights, 2.0 ** -(cfg.normal_bits - 1)
+    normals = unit(rng.normal(size=(400 * count, 3)))
+    error = (decode_signed(signed_code(normals, cfg.normal_bits), cfg.normal_bits) - normals) / lsb
+    lights = unit(-error)
+    fd = np.einsum("ij,ij->i", normals, lights)
+    keep = (np.abs(error).min(axis=1) > 0.45) & (fd > 0.05) & (fd < 1.0 / n)
+    normals, lights = normals[keep][:count], lights[keep][:count]
+    count = len(normals)
+    tri = np.zeros(count, dtype=float_triangle_dtype(cfg))
+    tri["light"] = lights[:, None, :]
+    tri["half"] = (0.0, 0.0, 1.0)
+    tri["diffuse_color"] = (cfg.color_max - 0.5 - 1e-6) / cfg.color_max
+    tri["k"] = 1.0
+    tri["enable"] = (1 << n) - 1
+    tri["shininess"] = 1.0
+    frag = np.zeros(count, dtype=float_fragment_dtype(cfg))
+    frag["triangle"] = np.arange(count)
+    frag["texel"] = (cfg.color_max - 1) / cfg.color_max  # a texel below 1.0 rounds
+    frag["normal"] = normals
+    return FloatFragmentStream(cfg, tri, frag)
+
+
+def test_whole_diffuse_path_nearly_reaches_its_bound():
+    cfg = EngineConfig(normal_source="direct", specular_unit=False)
+    floats = aligned_diffuse_stream(cfg, 2000, np.random.default_rng(5))
+    assert len(floats.fragments) > 50
+    fixed = quantize_stream(floats)
+    err = np.abs(fragment_stage_fixed(fixed) - fragment_stage_float(floats) * cfg.color_max)
+    bound = fragment_error_bound(cfg, 1.0).output_lsb
+    assert err.max() <= bound
+    # The rest of the gap: a saturated component (in the bound) cannot coexist
+    # with a small diffuse term, and the roundings need not all go one way.
+    assert err.max() >= 0.65 * bound

@@ -1,0 +1,109 @@
+"""Properties of the fixed fragment stage that hold for every input the RTL can receive."""
+
+import numpy as np
+from hypothesis import given, settings, strategies as st
+
+from gbump.model.config import EngineConfig
+from gbump.model.fixedpoint import mul_unorm
+from gbump.model.fragment import fragment_stage_fixed
+from gbump.model.records import FragmentStream, fragment_dtype, triangle_dtype
+
+configs = st.builds(
+    EngineConfig,
+    n_lights=st.integers(1, 4),
+    normal_source=st.sampled_from(["direct", "palette"]),
+    palette_index_bits=st.integers(1, 4),
+    normal_bits=st.integers(6, 12),
+    vector_bits=st.integers(8, 16),
+    power_addr_bits=st.integers(3, 8),
+    k_bits=st.integers(2, 10),
+    color_bits=st.integers(4, 10),
+    pipeline_order=st.sampled_from(["diffuse-texture-specular", "texture-blend"]),
+    skip_unperturbed=st.booleans(),
+    intensity_frac_bits=st.just(8), power_data_bits=st.just(6),
+)
+
+
+def any_codes_stream(cfg, seed, fragments=64, extreme=False):
+    """Arbitrary codes in every field, across each field's whole range (not only what
+    the geometry stage would send): normals down to -2**(nb-1), k up to 2**kb - 1."""
+    rng = np.random.default_rng(seed)
+    n, t = cfg.n_lights, 4
+    lo_v, hi_v = -(1 << (cfg.vector_bits - 1)), (1 << (cfg.vector_bits - 1)) - 1
+    lo_n, hi_n = -(1 << (cfg.normal_bits - 1)), (1 << (cfg.normal_bits - 1)) - 1
+    tri = np.zeros(t, dtype=triangle_dtype(cfg))
+    tri["light"] = rng.integers(lo_v, hi_v + 1, (t, n, 3))
+    tri["half"] = rng.integers(lo_v, hi_v + 1, (t, n, 3))
+    top = cfg.color_max
+    tri["diffuse_color"] = top if extreme else rng.integers(0, top + 1, (t, n, 3))
+    tri["specular_color"] = top if extreme else rng.integers(0, top + 1, (t, n, 3))
+    tri["k"] = rng.integers(0, 1 << cfg.k_bits, (t, n))
+    tri["enable"] = rng.integers(0, 1 << n, t)
+    tri["power_table"] = rng.integers(0, 2, t)
+    tables = rng.integers(0, 1 << cfg.power_data_bits, (2, cfg.power_entries))
+    frag = np.zeros(fragments, dtype=fragment_dtype(cfg))
+    frag["triangle"] = np.sort(rng.integers(0, t, fragments))
+    frag["gouraud"] = rng.integers(0, top + 1, (fragments, 3))
+    frag["texel"] = rng.integers(0, top + 1, (fragments, 3))
+    frag["normal"] = rng.integers(lo_n, hi_n + 1, (fragments, 3))
+    frag["index"] = rng.integers(0, cfg.palette_entries, fragments)
+    palette = rng.integers(lo_n, hi_n + 1, (cfg.palette_entries, 3))
+    palette[0] = (0, 0, hi_n)
+    frag["normal"][::5] = (0, 0, hi_n)
+    return FragmentStream(cfg, tri, frag, tables, palette if cfg.normal_source == "palette" else None)
+
+
+@settings(max_examples=60, deadline=None)
+@given(cfg=configs, seed=st.integers(0, 2**32 - 1), extreme=st.booleans())
+def test_outputs_never_wrap(cfg, seed, extreme):
+    stream = any_codes_stream(cfg, seed, extreme=extreme)
+    out = fragment_stage_fixed(stream).astype(np.int64)
+    assert out.min() >= 0 and out.max() <= cfg.color_max
+    # Saturation instead of wrapping: adding light can only push towards white.
+    brighter = any_codes_stream(cfg, seed, extreme=True)
+    brighter.fragments["texel"] = cfg.color_max
+    assert np.all(fragment_stage_fixed(brighter) >= brighter.fragments["gouraud"])
+
+
+@settings(max_examples=60, deadline=None)
+@given(cfg=configs, seed=st.integers(0, 2**32 - 1), light=st.integers(0, 3), channel=st.integers(0, 2),
+       gain=st.integers(1, 200))
+def test_monotonic_in_light_intensity(cfg, seed, light, channel, gain):
+    light %= cfg.n_lights
+    stream = any_codes_stream(cfg, seed)
+    before = fragment_stage_fixed(stream).astype(np.int64)
+    for field in ("diffuse_color", "specular_color"):
+        c = stream.triangles[field][:, light, channel].astype(np.int64)
+        stream.triangles[field][:, light, channel] = np.minimum(c + gain, cfg.color_max)
+    k = stream.triangles["k"][:, light].astype(np.int64)
+    stream.triangles["k"][:, light] = np.minimum(k + gain, (1 << cfg.k_bits) - 1)
+    after = fragment_stage_fixed(stream).astype(np.int64)
+    assert np.all(after >= before)
+
+
+@settings(max_examples=60, deadline=None)
+@given(cfg=configs, seed=st.integers(0, 2**32 - 1))
+def test_zero_lights_give_gouraud_times_texture(cfg, seed):
+    stream = any_codes_stream(cfg, seed)
+    stream.triangles["enable"] = 0
+    expected = mul_unorm(stream.fragments["gouraud"], stream.fragments["texel"], cfg.color_bits)
+    assert np.array_equal(fragment_stage_fixed(stream), expected)
+
+
+@settings(max_examples=60, deadline=None)
+@given(cfg=configs, seed=st.integers(0, 2**32 - 1))
+def test_unperturbed_skip_changes_exactly_the_unperturbed_fragments(cfg, seed):
+    stream = any_codes_stream(cfg, seed)
+    with_skip = FragmentStream(cfg.replace(skip_unperturbed=True), stream.triangles, stream.fragments,
+                               stream.power_tables, stream.palette)
+    without = FragmentStream(cfg.replace(skip_unperturbed=False), stream.triangles, stream.fragments,
+                             stream.power_tables, stream.palette)
+    a, b = fragment_stage_fixed(with_skip), fragment_stage_fixed(without)
+    if cfg.normal_source == "palette":
+        normals = stream.palette[stream.fragments["index"]]
+    else:
+        normals = stream.fragments["normal"]
+    flat = np.all(normals == (0, 0, cfg.normal_one - 1), axis=1)
+    assert np.array_equal(a[~flat], b[~flat])
+    plain = mul_unorm(stream.fragments["gouraud"], stream.fragments["texel"], cfg.color_bits)
+    assert np.array_equal(a[flat], plain[flat])

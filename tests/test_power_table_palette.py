@@ -1,0 +1,71 @@
+import numpy as np
+import pytest
+
+from gbump.model.config import EngineConfig
+from gbump.model.errors import GbumpError
+from gbump.model.fixedpoint import decode_signed
+from gbump.model.palette import build_palette, encode_normals
+from gbump.model.power_table import power_table
+from gbump.testbench.stimulus import unit
+
+
+def test_power_table_endpoints_and_shape():
+    cfg = EngineConfig()
+    t = power_table(cfg, 32.0)
+    assert t.shape == (256,) and t[0] == 0 and t[-1] == cfg.power_one
+    assert np.all(np.diff(t) >= 0)
+    assert np.all(power_table(cfg, 0.0) == cfg.power_one)  # 0**0 = 1
+    assert np.array_equal(power_table(cfg, 1.0), np.floor(np.arange(256) / 255 * 256 + 0.5))
+
+
+@pytest.mark.parametrize("bad", [-1.0, float("nan"), float("inf")])
+def test_power_table_rejects_bad_shininess(bad):
+    with pytest.raises(GbumpError, match="shininess must be a finite number >= 0"):
+        power_table(EngineConfig(), bad)
+
+
+def test_palette_from_a_smooth_map_has_small_angular_error():
+    cfg = EngineConfig()
+    y, x = np.mgrid[0:64, 0:64] / 64
+    normals = unit(np.stack([np.sin(6 * x) * 0.5, np.cos(5 * y) * 0.5, np.ones_like(x)], -1))
+    pal = build_palette(cfg, normals)
+    assert pal.codes.shape == (256, 3) and pal.indices.shape == (64, 64) and pal.indices.dtype == np.uint8
+    assert pal.max_error_deg < 6.0 and pal.mean_error_deg < 2.0
+    decoded = decode_signed(pal.codes, cfg.normal_bits)
+    assert np.abs(decoded - pal.normals).max() <= 2.0 ** -(cfg.normal_bits - 1)
+    # The reported error is the real one.
+    cos = np.einsum("...j,...j->...", normals, pal.normals[pal.indices])
+    assert np.degrees(np.arccos(np.clip(cos, -1, 1))).max() == pytest.approx(pal.max_error_deg)
+
+
+def test_palette_keeps_the_unperturbed_normal_exact():
+    cfg = EngineConfig()
+    normals = unit(np.random.default_rng(0).normal(size=(5000, 3)) * [0.3, 0.3, 0] + [0, 0, 1])
+    normals[::3] = (0, 0, 1)
+    pal = build_palette(cfg, normals)
+    assert tuple(pal.codes[0]) == (0, 0, cfg.normal_one - 1)
+    assert np.all(pal.indices[::3] == 0)
+
+
+def test_palette_of_a_constant_map_is_exact():
+    cfg = EngineConfig(palette_index_bits=4)
+    normals = np.tile(unit([0.2, -0.1, 1.0]), (32, 32, 1))
+    pal = build_palette(cfg, normals)
+    assert pal.max_error_deg < 1e-6 and np.all(pal.indices == pal.indices.flat[0])
+    assert len(pal.codes) == 16
+
+
+def test_palette_small_maps_are_exact_and_encoding_is_nearest():
+    cfg = EngineConfig(palette_index_bits=3)
+    normals = unit(np.random.default_rng(2).normal(size=(8, 3)))
+    pal = build_palette(cfg, normals)
+    assert pal.max_error_deg < 1e-6
+    probe = unit(np.random.default_rng(3).normal(size=(100, 3)))
+    idx = encode_normals(pal.normals, probe)
+    best = np.max(probe @ pal.normals.T, axis=1)
+    assert np.allclose(np.einsum("ij,ij->i", probe, pal.normals[idx]), best)
+
+
+def test_palette_rejects_nan():
+    with pytest.raises(GbumpError, match="NaN"):
+        build_palette(EngineConfig(), np.full((4, 4, 3), np.nan))
