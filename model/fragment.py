@@ -39,10 +39,18 @@ _CHUNK = 1 << 18  # fragments per pass: keeps the temporaries cache-sized
 
 # --- stages, fixed point --------------------------------------------------------------------
 
-def fetch_normals(cfg: EngineConfig, fragments, palette):
-    """Bump normal codes (N, 3): the palette entry or the fragment's own normal."""
+def fetch_normals(cfg: EngineConfig, fragments, palette, palette_of=None):
+    """Bump normal codes (N, 3): the palette entry or the fragment's own normal.
+
+    ``palette`` is one (entries, 3) palette or several (P, entries, 3), of which
+    ``palette_of`` (N,) selects one per fragment.
+    """
     if cfg.normal_source == "palette":
-        return np.asarray(palette, dtype=np.int64)[fragments["index"].astype(np.intp)]
+        palette = np.asarray(palette, dtype=np.int64)
+        index = fragments["index"].astype(np.intp)
+        if palette.ndim == 2:
+            return palette[index]
+        return palette[np.zeros(len(index), np.intp) if palette_of is None else palette_of, index]
     return fragments["normal"].astype(np.int64)
 
 
@@ -53,9 +61,13 @@ def unperturbed_mask(cfg: EngineConfig, normals):
 
 
 def raw_dot(normals, vectors):
-    """B·V as an exact integer with ``dot_frac_bits`` fraction bits, per fragment."""
-    return (normals[:, 0] * vectors[:, 0] + normals[:, 1] * vectors[:, 1]
-            + normals[:, 2] * vectors[:, 2])
+    """B·V as an exact integer with ``dot_frac_bits`` fraction bits, per fragment (N, 3)."""
+    return _dot3(normals.T, vectors.T)
+
+
+def _dot3(a, b):
+    """The same on component-major (3, N) arrays, the layout the whole stage uses inside."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
 def diffuse_intensity(cfg: EngineConfig, dot, counted=None, stats=None):
@@ -139,43 +151,54 @@ def fragment_stage_fixed(stream: FragmentStream, stats: dict | None = None):
         for name in STAT_NAMES:
             stats.setdefault(name, 0)
         stats.setdefault("lights_enabled", [0] * (stream.cfg.n_lights + 1))
+    tri = _per_light_fields(stream.triangles, stream.cfg.n_lights)
     for start in range(0, len(frags), _CHUNK):
         part = frags[start:start + _CHUNK]
-        out[start:start + len(part)] = _fixed_chunk(stream, part, stats)
+        out[start:start + len(part)] = _fixed_chunk(stream, tri, part, stats)
     return out
 
 
-def _fixed_chunk(stream, frags, stats):
+def _per_light_fields(triangles, n):
+    """Contiguous int64 copies of the (few) triangle fields, split per light slot and
+    component-major (3, T): ``np.take`` from them is several times faster than
+    fancy indexing into the structured array's strided views."""
+    tri = {name: np.ascontiguousarray(triangles[name], dtype=np.int64) for name in ("enable", "power_table", "palette")}
+    for name in ("light", "half", "diffuse_color", "specular_color"):
+        tri[name] = [np.ascontiguousarray(triangles[name][:, i, :].T, dtype=np.int64) for i in range(n)]
+    tri["k"] = [np.ascontiguousarray(triangles["k"][:, i], dtype=np.int64) for i in range(n)]
+    return tri
+
+
+def _fixed_chunk(stream, tri, frags, stats):
     cfg = stream.cfg
-    tri = stream.triangles
     t = frags["triangle"].astype(np.intp)
-    normals = fetch_normals(cfg, frags, stream.palette)
+    palette_of = tri["palette"].take(t) if cfg.normal_source == "palette" else None
+    normals = fetch_normals(cfg, frags, stream.palette, palette_of)
     skip = unperturbed_mask(cfg, normals) if cfg.skip_unperturbed else np.zeros(len(frags), bool)
-    enabled = light_enables(cfg, tri["enable"][t], skip)
+    normals = np.ascontiguousarray(normals.T)
+    enabled = light_enables(cfg, tri["enable"].take(t), skip)
     tables = np.asarray(stream.power_tables, dtype=np.int64)
-    table_of = tri["power_table"][t].astype(np.intp)
-    acc_d = np.zeros((len(frags), 3), dtype=np.int64)
-    acc_s = np.zeros((len(frags), 3), dtype=np.int64)
+    table_of = tri["power_table"].take(t)
+    acc_d = np.zeros((3, len(frags)), dtype=np.int64)
+    acc_s = np.zeros((3, len(frags)), dtype=np.int64)
     for i in range(cfg.n_lights):
         on = enabled[:, i]
-        k = tri["k"][t, i]
+        k = tri["k"][i].take(t)
         _count(stats, "k_saturate", on & (k > cfg.k_one))
         if cfg.diffuse_unit:
-            dot = raw_dot(normals, tri["light"][t, i].astype(np.int64))
+            dot = _dot3(normals, tri["light"][i].take(t, axis=1))
             fd = diffuse_intensity(cfg, dot, on, stats)
-            fdk = modulate_k(cfg, fd, k) * on
-            acc_d += fdk[:, None] * tri["diffuse_color"][t, i].astype(np.int64)
+            acc_d += (modulate_k(cfg, fd, k) * on) * tri["diffuse_color"][i].take(t, axis=1)
         if cfg.specular_unit:
-            dot = raw_dot(normals, tri["half"][t, i].astype(np.int64))
+            dot = _dot3(normals, tri["half"][i].take(t, axis=1))
             fs = specular_intensity(cfg, tables, table_of, power_address(cfg, dot, on, stats))
-            fsk = modulate_k(cfg, fs, k) * on
-            acc_s += fsk[:, None] * tri["specular_color"][t, i].astype(np.int64)
+            acc_s += (modulate_k(cfg, fs, k) * on) * tri["specular_color"][i].take(t, axis=1)
     if stats is not None:
         stats["fragments"] += len(frags)
         stats["skipped_unperturbed"] += int(np.count_nonzero(skip))
         hist = np.bincount(enabled.sum(axis=1), minlength=cfg.n_lights + 1)
         stats["lights_enabled"] = [a + int(b) for a, b in zip(stats["lights_enabled"], hist)]
-    return combine_fixed(cfg, frags["gouraud"], frags["texel"], acc_d, acc_s, stats)
+    return combine_fixed(cfg, frags["gouraud"].T, frags["texel"].T, acc_d, acc_s, stats).T
 
 
 # --- float64 -----------------------------------------------------------------------------------

@@ -41,6 +41,8 @@ def triangle_dtype(cfg: EngineConfig) -> np.dtype:
         Bit i enables light slot i for this triangle.
     power_table : int32
         Which of the stream's power tables this triangle's shininess uses.
+    palette : int32
+        Which of the stream's palettes this triangle's bump map uses (palette mode).
     """
     n = cfg.n_lights
     return np.dtype([
@@ -51,6 +53,7 @@ def triangle_dtype(cfg: EngineConfig) -> np.dtype:
         ("k", np.uint32, (n,)),
         ("enable", np.uint16),
         ("power_table", np.int32),
+        ("palette", np.int32),
     ])
 
 
@@ -118,8 +121,10 @@ class FragmentStream:
     power_tables : int64 ndarray (tables, 2**power_addr_bits)
         The power tables the triangles select; loaded into the RTL's power
         table whenever the selection changes, as a driver would.
-    palette : int64 ndarray (2**palette_index_bits, 3) or None
-        Bump palette codes (palette mode only).
+    palette : int64 ndarray ([palettes,] 2**palette_index_bits, 3) or None
+        Bump palette codes (palette mode only): one palette, or several that
+        the triangles select by their ``palette`` field; reloaded into the
+        RTL's palette memory when the selection changes.
     """
 
     cfg: EngineConfig
@@ -127,6 +132,12 @@ class FragmentStream:
     fragments: np.ndarray
     power_tables: np.ndarray
     palette: np.ndarray | None = None
+
+    @property
+    def palettes(self) -> np.ndarray:
+        """The palettes as one (palettes, entries, 3) array."""
+        p = np.asarray(self.palette, dtype=np.int64)
+        return p[None] if p.ndim == 2 else p
 
 
 @dataclass
@@ -157,7 +168,10 @@ def check_stream(stream: FragmentStream) -> None:
         if np.any(np.diff(t) < 0):
             raise GbumpError("fragment stream: fragments are not ordered by triangle")
     if cfg.normal_source == "palette":
-        if stream.palette is None or np.shape(stream.palette) != (cfg.palette_entries, 3):
-            raise GbumpError(f"fragment stream: palette mode needs a palette of shape ({cfg.palette_entries}, 3)")
+        shape = np.shape(stream.palette) if stream.palette is not None else ()
+        if shape[-2:] != (cfg.palette_entries, 3) or len(shape) not in (2, 3):
+            raise GbumpError(f"fragment stream: palette mode needs palettes of shape ([P,] {cfg.palette_entries}, 3), not {shape}")
         if len(frag) and frag["index"].max() >= cfg.palette_entries:
             raise GbumpError("fragment stream: a palette index is out of range")
+        if len(tri) and (tri["palette"].min() < 0 or tri["palette"].max() >= len(stream.palettes)):
+            raise GbumpError("fragment stream: a triangle selects a palette that does not exist")

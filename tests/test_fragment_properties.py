@@ -107,3 +107,22 @@ def test_unperturbed_skip_changes_exactly_the_unperturbed_fragments(cfg, seed):
     assert np.array_equal(a[~flat], b[~flat])
     plain = mul_unorm(stream.fragments["gouraud"], stream.fragments["texel"], cfg.color_bits)
     assert np.array_equal(a[flat], plain[flat])
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_triangles_select_their_palette(seed):
+    cfg = EngineConfig(normal_source="palette", palette_index_bits=3, n_lights=2)
+    stream = any_codes_stream(cfg, seed)
+    rng = np.random.default_rng(seed)
+    second = rng.integers(-(cfg.normal_one - 1), cfg.normal_one, stream.palette.shape)
+    stream.triangles["palette"] = rng.integers(0, 2, len(stream.triangles))
+    both = FragmentStream(cfg, stream.triangles, stream.fragments, stream.power_tables,
+                          np.stack([stream.palette, second]))
+    out = fragment_stage_fixed(both)
+    uses_second = stream.triangles["palette"][stream.fragments["triangle"]] == 1
+    only_first = fragment_stage_fixed(stream)
+    only_second = fragment_stage_fixed(FragmentStream(cfg, stream.triangles, stream.fragments,
+                                                      stream.power_tables, second))
+    assert np.array_equal(out[~uses_second], only_first[~uses_second])
+    assert np.array_equal(out[uses_second], only_second[uses_second])
