@@ -121,8 +121,9 @@ def test_triangles_select_their_palette(seed):
                           np.stack([stream.palette, second]))
     out = fragment_stage_fixed(both)
     uses_second = stream.triangles["palette"][stream.fragments["triangle"]] == 1
-    only_first = fragment_stage_fixed(stream)
-    only_second = fragment_stage_fixed(FragmentStream(cfg, stream.triangles, stream.fragments,
-                                                      stream.power_tables, second))
+    single = stream.triangles.copy()
+    single["palette"] = 0
+    only_first = fragment_stage_fixed(FragmentStream(cfg, single, stream.fragments, stream.power_tables, stream.palette))
+    only_second = fragment_stage_fixed(FragmentStream(cfg, single, stream.fragments, stream.power_tables, second))
     assert np.array_equal(out[~uses_second], only_first[~uses_second])
     assert np.array_equal(out[uses_second], only_second[uses_second])
