@@ -79,6 +79,12 @@ def fragment_error_bound(cfg: EngineConfig, shininess: float, lights: int | None
     # two are tiny and still round by half an LSB, hence sqrt(1 + 1/4 + 1/4) LSB.
     normal = math.sqrt(6.0) * 2.0 ** -cfg.normal_bits
     vector = math.sqrt(6.0) * 2.0 ** -cfg.vector_bits
+    if "interpolated" in (cfg.light_vector, cfg.half_vector):
+        # Weights off by half an LSB each (the third takes up the other two's
+        # error: 2 LSB in all) move a convex combination of unit vectors by at
+        # most that much; the result then rounds by half an LSB per component.
+        # Conservative for the vector that is not interpolated.
+        vector += 2.0 ** -(cfg.interp_frac_bits - 1) + math.sqrt(3.0) * 2.0 ** -cfg.vector_bits
     dot = normal + vector + normal * vector
     round_f = 2.0 ** -(f + 1) if cfg.dot_frac_bits > f else 0.0
     diffuse = dot + round_f

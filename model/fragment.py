@@ -24,7 +24,7 @@ from .records import FloatFragmentStream, FragmentStream, check_stream
 __all__ = [
     "fragment_stage_fixed", "fragment_stage_float", "fetch_normals", "raw_dot",
     "diffuse_intensity", "power_address", "specular_intensity", "modulate_k",
-    "combine_fixed", "unperturbed_mask", "light_enables", "STAT_NAMES",
+    "combine_fixed", "unperturbed_mask", "light_enables", "interpolate_vector", "STAT_NAMES",
 ]
 
 # Counters of the events the fixed stage can report (coverage for the testbenches).
@@ -166,7 +166,30 @@ def _per_light_fields(triangles, n):
     for name in ("light", "half", "diffuse_color", "specular_color"):
         tri[name] = [np.ascontiguousarray(triangles[name][:, i, :].T, dtype=np.int64) for i in range(n)]
     tri["k"] = [np.ascontiguousarray(triangles["k"][:, i], dtype=np.int64) for i in range(n)]
+    for name in ("light_vertex", "half_vertex"):
+        if name in triangles.dtype.names:
+            # (3 vertices, 3 components, T) per light.
+            tri[name] = [np.ascontiguousarray(triangles[name][:, i].transpose(1, 2, 0), dtype=np.int64)
+                         for i in range(n)]
     return tri
+
+
+def interpolate_vector(cfg: EngineConfig, vertex_vectors, bary):
+    """``round(Σ_j w_j V_j)`` per component (round half up, an arithmetic shift).
+
+    ``vertex_vectors`` (3 vertices, 3, N) codes, ``bary`` (3, N) weights summing
+    to 2**interp_frac_bits: a convex combination, so the result stays inside
+    the codes' range and needs no saturation.
+    """
+    acc = (vertex_vectors[0] * bary[0] + vertex_vectors[1] * bary[1] + vertex_vectors[2] * bary[2])
+    return (acc + (1 << (cfg.interp_frac_bits - 1))) >> cfg.interp_frac_bits
+
+
+def _vector(cfg, tri, name, i, t, bary):
+    """Light slot i's L or H for every fragment: the triangle's, or interpolated."""
+    if bary is not None and name + "_vertex" in tri:
+        return interpolate_vector(cfg, tri[name + "_vertex"][i].take(t, axis=2), bary)
+    return tri[name][i].take(t, axis=1)
 
 
 def _fixed_chunk(stream, tri, frags, stats):
@@ -179,6 +202,7 @@ def _fixed_chunk(stream, tri, frags, stats):
     enabled = light_enables(cfg, tri["enable"].take(t), skip)
     tables = np.asarray(stream.power_tables, dtype=np.int64)
     table_of = tri["power_table"].take(t)
+    bary = np.ascontiguousarray(frags["bary"].T, dtype=np.int64) if "bary" in frags.dtype.names else None
     acc_d = np.zeros((3, len(frags)), dtype=np.int64)
     acc_s = np.zeros((3, len(frags)), dtype=np.int64)
     for i in range(cfg.n_lights):
@@ -186,11 +210,11 @@ def _fixed_chunk(stream, tri, frags, stats):
         k = tri["k"][i].take(t)
         _count(stats, "k_saturate", on & (k > cfg.k_one))
         if cfg.diffuse_unit:
-            dot = _dot3(normals, tri["light"][i].take(t, axis=1))
+            dot = _dot3(normals, _vector(cfg, tri, "light", i, t, bary))
             fd = diffuse_intensity(cfg, dot, on, stats)
             acc_d += (modulate_k(cfg, fd, k) * on) * tri["diffuse_color"][i].take(t, axis=1)
         if cfg.specular_unit:
-            dot = _dot3(normals, tri["half"][i].take(t, axis=1))
+            dot = _dot3(normals, _vector(cfg, tri, "half", i, t, bary))
             fs = specular_intensity(cfg, tables, table_of, power_address(cfg, dot, on, stats))
             acc_s += (modulate_k(cfg, fs, k) * on) * tri["specular_color"][i].take(t, axis=1)
     if stats is not None:
@@ -220,14 +244,20 @@ def fragment_stage_float(stream: FloatFragmentStream):
     shininess = tri["shininess"][t]
     acc_d = np.zeros((len(frags), 3))
     acc_s = np.zeros((len(frags), 3))
+
+    def vector(name, i):
+        if name + "_vertex" in tri.dtype.names:
+            return np.einsum("nj,njc->nc", frags["bary"], tri[name + "_vertex"][t, i])
+        return tri[name][t, i]
+
     for i in range(cfg.n_lights):
         on = enabled[:, i]
         k = np.minimum(tri["k"][t, i], 1.0)
         if cfg.diffuse_unit:
-            fd = np.clip(np.einsum("ij,ij->i", normals, tri["light"][t, i]), 0.0, 1.0)
+            fd = np.clip(np.einsum("ij,ij->i", normals, vector("light", i)), 0.0, 1.0)
             acc_d += (fd * k * on)[:, None] * tri["diffuse_color"][t, i]
         if cfg.specular_unit:
-            x = np.clip(np.einsum("ij,ij->i", normals, tri["half"][t, i]), 0.0, 1.0)
+            x = np.clip(np.einsum("ij,ij->i", normals, vector("half", i)), 0.0, 1.0)
             fs = np.power(x, shininess)
             acc_s += (fs * k * on)[:, None] * tri["specular_color"][t, i]
     return combine_float(cfg, frags["gouraud"], frags["texel"], acc_d, acc_s)

@@ -14,7 +14,7 @@ from .fixedpoint import signed_code, unorm_code
 from .power_table import power_table
 from .records import FloatFragmentStream, FragmentStream, fragment_dtype, triangle_dtype
 
-__all__ = ["quantize_triangles", "quantize_fragments", "quantize_stream", "table_per_shininess"]
+__all__ = ["quantize_triangles", "quantize_fragments", "quantize_stream", "table_per_shininess", "bary_code"]
 
 
 def table_per_shininess(cfg: EngineConfig, shininess):
@@ -34,6 +34,9 @@ def quantize_triangles(cfg: EngineConfig, float_triangles):
     tri["specular_color"] = unorm_code(ft["specular_color"], cfg.color_max)
     tri["k"] = unorm_code(ft["k"], cfg.k_one)
     tri["enable"] = ft["enable"]
+    for name in ("light_vertex", "half_vertex"):
+        if name in ft.dtype.names:
+            tri[name] = signed_code(ft[name], cfg.vector_bits)
     tables, tri["power_table"] = table_per_shininess(cfg, ft["shininess"])
     return tri, tables
 
@@ -46,11 +49,22 @@ def quantize_fragments(cfg: EngineConfig, float_fragments, palette_indices=None)
         frag[name] = ff[name]
     frag["gouraud"] = unorm_code(ff["gouraud"], cfg.color_max)
     frag["texel"] = unorm_code(ff["texel"], cfg.color_max)
+    if "bary" in frag.dtype.names:
+        frag["bary"] = bary_code(ff["bary"], cfg.interp_frac_bits)
     if cfg.normal_source == "direct":
         frag["normal"] = signed_code(ff["normal"], cfg.normal_bits)
     else:
         frag["index"] = palette_indices
     return frag
+
+
+def bary_code(bary, bits: int):
+    """Barycentric weights to codes that are non-negative and sum to exactly 2**bits."""
+    one = 1 << bits
+    w = np.floor(np.clip(np.asarray(bary, dtype=np.float64), 0.0, 1.0) * one + 0.5).astype(np.int64)
+    w0 = w[:, 0]
+    w1 = np.minimum(w[:, 1], one - w0)
+    return np.stack([w0, w1, one - w0 - w1], axis=1)
 
 
 def quantize_stream(float_stream: FloatFragmentStream, palette=None, palette_indices=None) -> FragmentStream:

@@ -21,7 +21,7 @@ from .errors import GbumpError
 
 __all__ = [
     "triangle_dtype", "fragment_dtype", "float_triangle_dtype", "float_fragment_dtype",
-    "FragmentStream", "FloatFragmentStream", "check_stream",
+    "FragmentStream", "FloatFragmentStream", "check_stream", "interpolates",
 ]
 
 
@@ -43,6 +43,10 @@ def triangle_dtype(cfg: EngineConfig) -> np.dtype:
         Which of the stream's power tables this triangle's shininess uses.
     palette : int32
         Which of the stream's palettes this triangle's bump map uses (palette mode).
+    light_vertex, half_vertex : int32 (n_lights, 3 vertices, 3)
+        Only with ``light_vector`` / ``half_vector = "interpolated"``: the
+        vector at each vertex, interpolated per fragment by its ``bary`` weights
+        (``light``/``half`` are then unused).
     """
     n = cfg.n_lights
     return np.dtype([
@@ -54,7 +58,22 @@ def triangle_dtype(cfg: EngineConfig) -> np.dtype:
         ("enable", np.uint16),
         ("power_table", np.int32),
         ("palette", np.int32),
-    ])
+    ] + _vertex_fields(cfg, np.int32))
+
+
+def _vertex_fields(cfg, dtype):
+    n = cfg.n_lights
+    fields = []
+    if cfg.light_vector == "interpolated":
+        fields.append(("light_vertex", dtype, (n, 3, 3)))
+    if cfg.half_vector == "interpolated":
+        fields.append(("half_vertex", dtype, (n, 3, 3)))
+    return fields
+
+
+def interpolates(cfg: EngineConfig) -> bool:
+    """Whether fragments carry barycentric weights (some vector is interpolated)."""
+    return "interpolated" in (cfg.light_vector, cfg.half_vector)
 
 
 def fragment_dtype(cfg: EngineConfig) -> np.dtype:
@@ -72,6 +91,10 @@ def fragment_dtype(cfg: EngineConfig) -> np.dtype:
         Bump normal, signed ``normal_bits`` codes (``normal_source = "direct"``).
     index : uint16
         Palette index (``normal_source = "palette"``).
+    bary : uint32 (3,)
+        Only when a vector is interpolated: the fragment's weights of the three
+        vertices, unsigned with ``interp_frac_bits`` fraction bits, summing to
+        exactly 1.0.
     """
     return np.dtype([
         ("triangle", np.int32),
@@ -81,7 +104,7 @@ def fragment_dtype(cfg: EngineConfig) -> np.dtype:
         ("texel", np.uint16, (3,)),
         ("normal", np.int32, (3,)),
         ("index", np.uint16),
-    ])
+    ] + ([("bary", np.uint32, (3,))] if interpolates(cfg) else []))
 
 
 def float_triangle_dtype(cfg: EngineConfig) -> np.dtype:
@@ -95,7 +118,7 @@ def float_triangle_dtype(cfg: EngineConfig) -> np.dtype:
         ("k", np.float64, (n,)),
         ("enable", np.uint16),
         ("shininess", np.float64),
-    ])
+    ] + _vertex_fields(cfg, np.float64))
 
 
 def float_fragment_dtype(cfg: EngineConfig) -> np.dtype:
@@ -106,7 +129,7 @@ def float_fragment_dtype(cfg: EngineConfig) -> np.dtype:
         ("gouraud", np.float64, (3,)),
         ("texel", np.float64, (3,)),
         ("normal", np.float64, (3,)),
-    ])
+    ] + ([("bary", np.float64, (3,))] if interpolates(cfg) else []))
 
 
 @dataclass
@@ -167,6 +190,8 @@ def check_stream(stream: FragmentStream) -> None:
             raise GbumpError("fragment stream: a fragment names a triangle that does not exist")
         if np.any(np.diff(t) < 0):
             raise GbumpError("fragment stream: fragments are not ordered by triangle")
+        if interpolates(cfg) and np.any(frag["bary"].astype(np.int64).sum(axis=1) != 1 << cfg.interp_frac_bits):
+            raise GbumpError("fragment stream: barycentric weights must sum to exactly 1.0")
     if cfg.normal_source == "palette":
         shape = np.shape(stream.palette) if stream.palette is not None else ()
         if shape[-2:] != (cfg.palette_entries, 3) or len(shape) not in (2, 3):

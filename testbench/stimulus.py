@@ -40,6 +40,11 @@ def random_float_stream(cfg: EngineConfig, fragments: int, triangles: int, seed:
     tri["k"] = 1.0
     tri["enable"] = rng.integers(0, 1 << n, triangles)
     tri["shininess"] = rng.choice(np.asarray(shininess, dtype=np.float64), triangles)
+    for name, centre in (("light_vertex", "light"), ("half_vertex", "half")):
+        if name in tri.dtype.names:
+            # Vertex vectors spread around the triangle's own vector, as on a curved surface.
+            spread = tri[centre][:, :, None, :] + rng.normal(scale=0.3, size=(triangles, n, 3, 3))
+            tri[name] = unit(spread)
     frag = np.zeros(fragments, dtype=float_fragment_dtype(cfg))
     frag["triangle"] = np.sort(rng.integers(0, triangles, fragments))
     frag["x"] = rng.integers(0, 1 << 12, fragments)
@@ -50,6 +55,8 @@ def random_float_stream(cfg: EngineConfig, fragments: int, triangles: int, seed:
     normals[:, 2] = np.abs(normals[:, 2])
     normals[rng.random(fragments) < unperturbed_fraction] = (0.0, 0.0, 1.0)
     frag["normal"] = normals
+    if "bary" in frag.dtype.names:
+        frag["bary"] = rng.dirichlet((1.0, 1.0, 1.0), fragments)
     return FloatFragmentStream(cfg, tri, frag)
 
 

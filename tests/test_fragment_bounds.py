@@ -87,7 +87,14 @@ def test_specular_bound_includes_the_dot_error():
     assert fragment_error_bound(cfg.replace(power_addr_bits=10), 32.0).specular < b.specular
 
 
-@pytest.mark.parametrize("cfg", CONFIGS + [EngineConfig()], ids=lambda c: f"{c.normal_source}-{c.pipeline_order}-{c.normal_bits}")
+INTERPOLATED = [
+    EngineConfig(normal_source="direct", half_vector="interpolated"),
+    EngineConfig(normal_source="direct", half_vector="interpolated", light_vector="interpolated",
+                 interp_frac_bits=10, vector_bits=12),
+]
+
+
+@pytest.mark.parametrize("cfg", CONFIGS + [EngineConfig()] + INTERPOLATED, ids=lambda c: f"{c.normal_source}-{c.pipeline_order}-{c.normal_bits}-{c.half_vector}-{c.light_vector}")
 def test_whole_stage_within_bound_on_random_streams(cfg):
     fixed, floats = random_stream(cfg, 60_000, 300, seed=3, color_max=0.6)
     out = fragment_stage_fixed(fixed)

@@ -127,3 +127,28 @@ def test_triangles_select_their_palette(seed):
     only_second = fragment_stage_fixed(FragmentStream(cfg, single, stream.fragments, stream.power_tables, second))
     assert np.array_equal(out[~uses_second], only_first[~uses_second])
     assert np.array_equal(out[uses_second], only_second[uses_second])
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), which=st.sampled_from(["half", "light", "both"]))
+def test_interpolating_equal_vertex_vectors_is_the_constant_engine(seed, which):
+    base = EngineConfig(normal_source="direct", n_lights=2, interp_frac_bits=12)
+    cfg = base.replace(half_vector="interpolated" if which != "light" else "constant",
+                       light_vector="interpolated" if which != "half" else "constant")
+    stream = any_codes_stream(base, seed)
+    tri = np.zeros(len(stream.triangles), dtype=triangle_dtype(cfg))
+    frag = np.zeros(len(stream.fragments), dtype=fragment_dtype(cfg))
+    for name in stream.triangles.dtype.names:
+        tri[name] = stream.triangles[name]
+    for name in stream.fragments.dtype.names:
+        frag[name] = stream.fragments[name]
+    for name in ("light", "half"):
+        if name + "_vertex" in tri.dtype.names:
+            tri[name + "_vertex"] = tri[name][:, :, None, :]
+            tri[name] = 0  # unused when interpolating: must not leak in
+    rng = np.random.default_rng(seed)
+    w0 = rng.integers(0, 4097, len(frag))
+    w1 = rng.integers(0, 4097 - w0)
+    frag["bary"] = np.stack([w0, w1, 4096 - w0 - w1], axis=1)
+    interpolated = FragmentStream(cfg, tri, frag, stream.power_tables)
+    assert np.array_equal(fragment_stage_fixed(interpolated), fragment_stage_fixed(stream))
