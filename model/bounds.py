@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass
 from .config import EngineConfig
 from .power_table import check_shininess
 
-__all__ = ["StageBounds", "fragment_error_bound", "power_modulus"]
+__all__ = ["StageBounds", "fragment_error_bound", "power_modulus", "dda_error_bound"]
 
 
 @dataclass(frozen=True)
@@ -110,3 +110,20 @@ def fragment_error_bound(cfg: EngineConfig, shininess: float, lights: int | None
         output = textured
     return StageBounds(normal, vector, dot, diffuse, specular, diffuse_term, specular_term,
                        lit, textured, output, output * cfg.color_max)
+
+
+def dda_error_bound(cfg: EngineConfig, steps: int) -> float:
+    """Worst |Gouraud code − exact screen-linear colour · color_max| of the colour DDA, in codes.
+
+    ``steps`` bounds ``(x − x_s) + (y − y_s)``, a fragment's distance in pixels
+    from its piece's start pixel (at most width + height − 2 of the frame).
+    With ``F = color_dda_frac_bits``: the corner codes are rounded (≤ 1/2 of
+    2**-F, kept by the convex combination inside the triangle), the start
+    value is rounded (≤ 1/2), each of the ``steps`` gradient additions carries
+    the gradient's rounding (≤ 1/2 each), and the final shift rounds by ≤ 1/2
+    code; the clamps to [0, color_max] only move towards the exact value,
+    which lies in that range. See docs/numerics.md, "Colour DDA".
+    """
+    if steps < 0:
+        raise ValueError(f"steps must be >= 0, not {steps}")
+    return 0.5 + 2.0 ** -cfg.color_dda_frac_bits * (1.0 + 0.5 * steps) + 1e-9

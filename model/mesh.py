@@ -160,11 +160,11 @@ def teapot(density=8, where="teapot") -> Mesh:
 
 
 def _patch_normals(control, u, v):
-    # The control net's row index j goes with v, the column index i with u; S_v × S_u points out.
+    # The control net's row index j goes with v, the column index i with u; S_u × S_v points out.
     def at(uu, vv):
         du = np.einsum("ni,nj,pjic->pnc", _bernstein_derivative(uu), _bernstein(vv), control)
         dv = np.einsum("ni,nj,pjic->pnc", _bernstein(uu), _bernstein_derivative(vv), control)
-        return np.cross(dv, du)
+        return np.cross(du, dv)
 
     normals = at(u, v)
     norm = np.linalg.norm(normals, axis=-1)

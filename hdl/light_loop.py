@@ -1,0 +1,126 @@
+"""The light-loop controller: n enabled lights of a fragment through one blending unit in n cycles."""
+
+from __future__ import annotations
+
+from amaranth.hdl import Module, Mux, Signal
+from amaranth.lib import stream, wiring
+from amaranth.lib.wiring import In, Out
+
+from .layouts import normal_fragment_layout, op_layout, rgb_layout, state_layout, vector_layout
+from .rtl_config import rtl_config
+
+__all__ = ["LightLoop"]
+
+
+class LightLoop(wiring.Component):
+    """Holds the triangle's bump state and issues one light cycle per enabled light.
+
+    A fragment with ``first`` set brings the next bump-state record: both
+    streams transfer in the same cycle, when the previous fragment's last
+    light cycle leaves (so no cycle is lost between triangles). The fragment
+    then issues one op per enabled light slot, lowest slot first; disabled
+    slots cost nothing, and a fragment without an enabled light (or skipped
+    as unperturbed) issues one op with ``k = 0``.
+
+    Parameters
+    ----------
+    cfg : EngineConfig
+
+    Attributes
+    ----------
+    state : In(stream.Signature(state_layout(cfg)))
+    frag : In(stream.Signature(normal_fragment_layout(cfg)))
+    ops : Out(stream.Signature(op_layout(cfg)))
+        Light cycles for :class:`gbump.hdl.blend.BlendingUnit`.
+    busy : Out(1)
+        A fragment is being sequenced.
+    """
+
+    def __init__(self, cfg):
+        self._cfg = rtl_config(cfg, "LightLoop")
+        super().__init__({
+            "state": In(stream.Signature(state_layout(cfg))),
+            "frag": In(stream.Signature(normal_fragment_layout(cfg))),
+            "ops": Out(stream.Signature(op_layout(cfg))),
+            "busy": Out(1),
+        })
+
+    @property
+    def cfg(self):
+        return self._cfg
+
+    def elaborate(self, platform):
+        # A fragment register with a mask of the light slots still to issue: each
+        # op clears the lowest set bit, and the op that leaves the mask empty is
+        # the fragment's last, in whose cycle the next fragment is taken.
+        m = Module()
+        cfg = self._cfg
+        n = cfg.n_lights
+        bump = Signal(state_layout(cfg))
+        normal = Signal(vector_layout(cfg.normal_bits))
+        gouraud = Signal(rgb_layout(cfg))
+        texel = Signal(rgb_layout(cfg))
+        remaining = Signal(n)
+        first_op = Signal()
+        held = self.busy
+
+        slot = Signal(range(max(n, 2)))  # one bit even for one slot: no zero-width switch
+        for i in reversed(range(n)):
+            with m.If(remaining[i]):
+                m.d.comb += slot.eq(i)
+        later = Signal(n)
+        m.d.comb += later.eq(remaining & (remaining - 1))
+        last = ~later.any()
+
+        ops = self.ops
+        m.d.comb += [
+            ops.valid.eq(held),
+            ops.p.first.eq(first_op),
+            ops.p.last.eq(last),
+            ops.p.normal.eq(normal),
+            ops.p.gouraud.eq(gouraud),
+            ops.p.texel.eq(texel),
+        ]
+        k = Signal(cfg.k_bits)
+        with m.Switch(slot):
+            for i in range(n):
+                # The last slot is the default: the case list is complete for any n.
+                with (m.Case(i) if i < n - 1 else m.Default()):
+                    m.d.comb += k.eq(bump[f"k_{i}"])
+                    if cfg.diffuse_unit:
+                        m.d.comb += [ops.p.light.eq(bump[f"light_{i}"]),
+                                     ops.p.diffuse_color.eq(bump[f"diffuse_color_{i}"])]
+                    if cfg.specular_unit:
+                        m.d.comb += [ops.p.half.eq(bump[f"half_{i}"]),
+                                     ops.p.specular_color.eq(bump[f"specular_color_{i}"])]
+        # No light left means the fragment had none: k = 0 zeroes every term.
+        m.d.comb += ops.p.k.eq(Mux(remaining.any(), k, 0))
+
+        free = ~held | (ops.ready & last)
+        frag, state = self.frag, self.state
+        m.d.comb += [
+            frag.ready.eq(free & (~frag.p.first | state.valid)),
+            state.ready.eq(free & frag.valid & frag.p.first),
+        ]
+        enable = Mux(frag.p.first, state.p.enable, bump.enable)
+        if cfg.skip_unperturbed:
+            n_in = frag.p.normal
+            unperturbed = ~n_in[0].any() & ~n_in[1].any() & (n_in[2] == cfg.normal_one - 1)
+            enable = Mux(unperturbed, 0, enable)
+
+        with m.If(frag.valid & frag.ready):
+            m.d.sync += [
+                normal.eq(frag.p.normal),
+                gouraud.eq(frag.p.gouraud),
+                texel.eq(frag.p.texel),
+                remaining.eq(enable),
+                first_op.eq(1),
+                held.eq(1),
+            ]
+            with m.If(frag.p.first):
+                m.d.sync += bump.eq(state.p)
+        with m.Elif(ops.valid & ops.ready):
+            m.d.sync += [remaining.eq(later), first_op.eq(0)]
+            with m.If(last):
+                m.d.sync += held.eq(0)
+        return m

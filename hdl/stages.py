@@ -1,0 +1,122 @@
+"""The fixed-point stages of ``gbump.model.fragment`` as Amaranth expressions.
+
+One function per function of the model, with the same name and the same
+arithmetic: the model is the specification, and the tests compare each of
+these against its namesake. Every rounding is round half up,
+``(x + 2**(s-1)) >> s``, one adder; every clamp is one comparator and a
+multiplexer. The functions build expressions, not registers: the blending
+unit decides where the pipeline registers go.
+"""
+
+from __future__ import annotations
+
+from amaranth.hdl import Mux, Value
+
+from gbump.model.config import EngineConfig
+
+__all__ = [
+    "round_shift", "mul_unorm", "at_most", "positive_part", "raw_dot", "diffuse_intensity",
+    "power_address", "specular_intensity", "saturate_k", "modulate_k", "sum_onto",
+    "lit_colour", "final_colour",
+]
+
+
+# --- gbump.model.fixedpoint -------------------------------------------------------------------
+
+def round_shift(value, shift: int) -> Value:
+    """Round-half-up right shift of a non-negative value (a left shift for ``shift <= 0``)."""
+    value = Value.cast(value)
+    if shift <= 0:
+        return value.shift_left(-shift)
+    return (value + (1 << (shift - 1))).shift_right(shift)
+
+
+def mul_unorm(a, b, bits: int) -> Value:
+    """``round(a * b / (2**bits - 1))`` in the two-adder form of the model, no divider."""
+    t = Value.cast(a) * b + (1 << (bits - 1))
+    return (t + t.shift_right(bits)).shift_right(bits)
+
+
+def at_most(value, limit: int) -> Value:
+    """``min(value, limit)`` for an unsigned value."""
+    return Mux(value > limit, limit, value)
+
+
+def positive_part(value) -> Value:
+    """``max(value, 0)`` of a signed value, as an unsigned value one bit narrower."""
+    value = Value.cast(value)
+    return Mux(value[-1], 0, value[:-1])
+
+
+# --- gbump.model.fragment ---------------------------------------------------------------------
+
+def raw_dot(normal, vector) -> Value:
+    """B·V exactly: three signed products and two adders (``dot_bits`` wide)."""
+    return normal[0] * vector[0] + normal[1] * vector[1] + normal[2] * vector[2]
+
+
+def diffuse_intensity(cfg: EngineConfig, dot) -> Value:
+    """``fd = min(round(max(B·L, 0)), 1.0)`` in U1.f."""
+    fd = round_shift(positive_part(dot), cfg.dot_frac_bits - cfg.intensity_frac_bits)
+    return at_most(fd, cfg.intensity_one)[:cfg.intensity_bits]
+
+
+def power_address(cfg: EngineConfig, dot) -> Value:
+    """``round(max(B·H, 0) · (2**a - 1))`` saturated to the last entry.
+
+    The product by ``2**a - 1`` is a shift and one subtractor.
+    """
+    x = positive_part(dot)
+    scaled = x.shift_left(cfg.power_addr_bits) - x
+    last = cfg.power_entries - 1
+    return at_most(round_shift(scaled.as_unsigned(), cfg.dot_frac_bits), last)[:cfg.power_addr_bits]
+
+
+def specular_intensity(cfg: EngineConfig, entry) -> Value:
+    """A power-table entry U1.(d-1) widened to U1.f without loss (wires only)."""
+    return Value.cast(entry).shift_left(cfg.intensity_frac_bits - cfg.power_data_bits + 1)
+
+
+def saturate_k(cfg: EngineConfig, k) -> Value:
+    """k codes above 1.0 saturate to 1.0."""
+    return at_most(k, cfg.k_one)[:cfg.k_bits]
+
+
+def modulate_k(cfg: EngineConfig, intensity, k_saturated) -> Value:
+    """``round(I · k)`` in U1.f, for k already saturated (at most 1.0: the result fits U1.f)."""
+    product = Value.cast(intensity) * k_saturated
+    return round_shift(product, cfg.k_bits - 1)[:cfg.intensity_bits]
+
+
+def sum_onto(cfg: EngineConfig, colour, sums) -> Value:
+    """``min(round((colour << f) + Σ sums), color_max)``: light sums blended onto a colour code."""
+    if not sums:
+        return Value.cast(colour)
+    f = cfg.intensity_frac_bits
+    total = Value.cast(colour).shift_left(f)
+    for s in sums:
+        total = total + s
+    return at_most(round_shift(total, f), cfg.color_max)[:cfg.color_bits]
+
+
+def _present(*values):
+    return [v for v in values if v is not None]
+
+
+def lit_colour(cfg: EngineConfig, gouraud, acc_d, acc_s) -> Value:
+    """The first half of ``combine_fixed``: the sums blended onto the Gouraud colour.
+
+    Paper order: the diffuse sum only; classic order: both sums. A sum is
+    ``None`` when the configuration has no such unit.
+    """
+    if cfg.pipeline_order == "diffuse-texture-specular":
+        return sum_onto(cfg, gouraud, _present(acc_d))
+    return sum_onto(cfg, gouraud, _present(acc_d, acc_s))
+
+
+def final_colour(cfg: EngineConfig, lit, texel, acc_s) -> Value:
+    """The second half of ``combine_fixed``: texture modulation, then (paper order) the specular sum."""
+    textured = mul_unorm(lit, texel, cfg.color_bits)[:cfg.color_bits]
+    if cfg.pipeline_order == "diffuse-texture-specular":
+        return sum_onto(cfg, textured, _present(acc_s))
+    return textured

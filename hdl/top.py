@@ -1,0 +1,122 @@
+"""The fragment pipeline: the Gouraud bump-mapping engine's top, with streams on every side."""
+
+from __future__ import annotations
+
+from amaranth.hdl import Module
+from amaranth.lib import stream, wiring
+from amaranth.lib.wiring import In, Out
+
+from .blend import LATENCY as BLEND_LATENCY
+from .blend import BlendingUnit
+from .layouts import color_layout, fragment_layout, state_layout, vector_layout
+from .light_loop import LightLoop
+from .palette import BumpPalette
+from .power_table import PowerTable
+from .rtl_config import rtl_config
+from .skid_buffer import SkidBuffer
+
+__all__ = ["FragmentPipeline", "pipeline_signature", "fragment_latency"]
+
+
+def fragment_latency(cfg) -> int:
+    """Cycles from a fragment's transfer on ``frag`` to its colour's ``color.valid``, one light.
+
+    Each further enabled light adds one cycle. The stages: the palette read
+    (palette mode), the light loop's fragment register, the blending unit,
+    the output buffer.
+    """
+    return (cfg.normal_source == "palette") + 1 + BLEND_LATENCY + 1
+
+
+def pipeline_signature(cfg) -> wiring.Signature:
+    """The ports of :class:`FragmentPipeline` for ``cfg``: what the Verilog top's ports are made of."""
+    cfg = rtl_config(cfg, "FragmentPipeline")
+    members = {
+        "state": In(stream.Signature(state_layout(cfg))),
+        "frag": In(stream.Signature(fragment_layout(cfg))),
+        "color": Out(stream.Signature(color_layout(cfg))),
+        "idle": Out(1),
+    }
+    if cfg.specular_unit:
+        members.update({
+            "power_we": In(1),
+            "power_addr": In(cfg.power_addr_bits),
+            "power_data": In(cfg.power_data_bits),
+        })
+    if cfg.normal_source == "palette":
+        members.update({
+            "palette_we": In(1),
+            "palette_addr": In(cfg.palette_index_bits),
+            "palette_data": In(vector_layout(cfg.normal_bits)),
+        })
+    return wiring.Signature(members)
+
+
+class FragmentPipeline(wiring.Component):
+    """Palette → light loop → blending unit (with the power table) → output buffer.
+
+    ``docs/rtl.md`` gives the Verilog port names, payload bit maps, protocol
+    and timing. In short: one ``state`` record per triangle, taken with the
+    triangle's first fragment; one colour per fragment, in order; a fragment
+    with n enabled lights occupies the blending unit n cycles (one if none).
+
+    Parameters
+    ----------
+    cfg : EngineConfig
+
+    Attributes
+    ----------
+    state : In(stream.Signature(state_layout(cfg)))
+    frag : In(stream.Signature(fragment_layout(cfg)))
+    color : Out(stream.Signature(color_layout(cfg)))
+    power_we, power_addr, power_data : In
+        Power-table write port (specular unit only).
+    palette_we, palette_addr, palette_data : In
+        Palette write port (palette mode only).
+    idle : Out(1)
+        No fragment is in flight: every colour sent has left on ``color``.
+    """
+
+    def __init__(self, cfg):
+        self._cfg = rtl_config(cfg, "FragmentPipeline")
+        super().__init__(pipeline_signature(cfg))
+
+    @property
+    def cfg(self):
+        return self._cfg
+
+    def elaborate(self, platform):
+        m = Module()
+        cfg = self._cfg
+        m.submodules.light_loop = light_loop = LightLoop(cfg)
+        m.submodules.blend = blend = BlendingUnit(cfg)
+        m.submodules.out_buffer = out_buffer = SkidBuffer(color_layout(cfg))
+        busy = [light_loop.busy, blend.busy, out_buffer.busy]
+
+        if cfg.normal_source == "palette":
+            m.submodules.palette = palette = BumpPalette(cfg)
+            m.d.comb += [palette.w_en.eq(self.palette_we), palette.w_addr.eq(self.palette_addr),
+                         palette.w_data.eq(self.palette_data)]
+            wiring.connect(m, wiring.flipped(self.frag), palette.i)
+            wiring.connect(m, palette.o, light_loop.frag)
+            busy.append(palette.busy)
+        else:
+            wiring.connect(m, wiring.flipped(self.frag), light_loop.frag)
+
+        if cfg.specular_unit:
+            m.submodules.power_table = power_table = PowerTable(cfg)
+            m.d.comb += [
+                power_table.w_en.eq(self.power_we),
+                power_table.w_addr.eq(self.power_addr),
+                power_table.w_data.eq(self.power_data),
+                power_table.r_en.eq(blend.power_en),
+                power_table.r_addr.eq(blend.power_addr),
+                blend.power_data.eq(power_table.r_data),
+            ]
+
+        wiring.connect(m, wiring.flipped(self.state), light_loop.state)
+        wiring.connect(m, light_loop.ops, blend.ops)
+        wiring.connect(m, blend.color, out_buffer.i)
+        wiring.connect(m, out_buffer.o, wiring.flipped(self.color))
+        m.d.comb += self.idle.eq(~(busy[0] | busy[1] | busy[2] | (busy[3] if len(busy) > 3 else 0)))
+        return m

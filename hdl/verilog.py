@@ -1,0 +1,66 @@
+"""Verilog of the fragment pipeline, and ``ports.json`` for a co-simulation harness."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict
+from pathlib import Path
+
+from amaranth.back import verilog
+from amaranth.hdl import Shape
+from amaranth.lib import data, wiring
+
+from .layouts import leaf_fields
+from .top import FragmentPipeline, fragment_latency, pipeline_signature
+
+__all__ = ["MODULE_NAME", "LINT_WAIVERS", "generate_verilog", "port_description"]
+
+MODULE_NAME = "gbump_fragment_pipeline"
+
+# Verilator -Wall warnings that Amaranth's Verilog output always raises and that
+# do not point at a design fault; docs/rtl.md says why each one is harmless.
+LINT_WAIVERS = ("DECLFILENAME", "PROCASSINIT", "UNUSEDSIGNAL", "WIDTHEXPAND")
+
+
+def generate_verilog(cfg, out_dir) -> list[Path]:
+    """Write ``gbump_fragment_pipeline.v`` and ``ports.json`` into ``out_dir``; return their paths."""
+    top = FragmentPipeline(cfg)
+    # No source locations: the output depends on the configuration only, not on the checkout.
+    text = verilog.convert(top, name=MODULE_NAME, emit_src=False, strip_internal_attrs=True)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    verilog_path = out / f"{MODULE_NAME}.v"
+    verilog_path.write_text(text)
+    ports_path = out / "ports.json"
+    ports_path.write_text(json.dumps(port_description(cfg), indent=2) + "\n")
+    return [verilog_path, ports_path]
+
+
+def port_description(cfg) -> dict:
+    """The module's ports as the generated Verilog names them, with payload bit maps."""
+    ports = [
+        {"name": "clk", "direction": "input", "width": 1},
+        {"name": "rst", "direction": "input", "width": 1},
+    ]
+    for path, member in pipeline_signature(cfg).members.flatten():
+        if not member.is_port:
+            continue
+        entry = {
+            "name": "__".join(map(str, path)),
+            "direction": "input" if member.flow == wiring.In else "output",
+            "width": Shape.cast(member.shape).width,
+        }
+        if isinstance(member.shape, data.Layout):
+            entry["fields"] = [asdict(leaf) for leaf in leaf_fields(member.shape)]
+        ports.append(entry)
+    return {
+        "module": MODULE_NAME,
+        "config": {name: getattr(cfg, name) for name in cfg.field_docs()},
+        "digest": cfg.digest(),
+        "timing": {
+            "latency_one_light": fragment_latency(cfg),
+            "cycles_per_fragment": "max(1, enabled lights of the fragment)",
+        },
+        "lint_waivers": list(LINT_WAIVERS),
+        "ports": ports,
+    }

@@ -1,0 +1,104 @@
+"""Formal harness of :class:`gbump.hdl.blend.BlendingUnit`.
+
+Free inputs: the op stream (valid, payload: any normal, vectors, colours
+and k), the power-table data and ``color.ready``. Assumed: the op stream
+keeps the stream rules and brackets each fragment's ops with ``first`` …
+``last``, as the light loop does. Asserted:
+
+- the colour stream keeps the stream rules;
+- one colour per fragment, in order: colours never outnumber fragments,
+  at most the pipeline's depth are in flight, none when the unit is not busy;
+- saturation, not wrapping: adding light never darkens, so each colour is at
+  least ``mul_unorm(gouraud, texel)`` of its own fragment (a wrapped sum would
+  fall below), and a fragment at full Gouraud colour and full texel comes out
+  at full colour in every channel.
+"""
+
+from __future__ import annotations
+
+from amaranth.hdl import Array, Assert, Assume, Cat, Module, ResetSignal, Signal
+from amaranth.lib import stream, wiring
+from amaranth.lib.wiring import In
+
+from gbump.hdl.blend import LATENCY, BlendingUnit
+from gbump.hdl.layouts import op_layout
+from gbump.hdl.stages import mul_unorm
+
+from .stream_rules import stream_rule
+
+__all__ = ["BlendProperties"]
+
+_SLOTS = 8  # in-flight fragments the harness can pair with their colours (more than LATENCY)
+
+
+class BlendProperties(wiring.Component):
+    """The blending unit of ``cfg`` between free inputs and the assertions above.
+
+    ``unit`` replaces the unit under proof (tests pass a faulty one to see a proof fail).
+    """
+
+    def __init__(self, cfg, unit=None):
+        self._cfg = cfg
+        self.unit = unit if unit is not None else BlendingUnit(cfg)
+        members = {"ops": In(stream.Signature(op_layout(cfg))), "color_ready": In(1)}
+        if cfg.specular_unit:
+            members["power_data"] = In(cfg.power_data_bits)
+        super().__init__(members)
+
+    def elaborate(self, platform):
+        m = Module()
+        cfg, unit = self._cfg, self.unit
+        m.submodules.unit = unit
+        wiring.connect(m, wiring.flipped(self.ops), unit.ops)
+        m.d.comb += unit.color.ready.eq(self.color_ready)
+        if cfg.specular_unit:
+            m.d.comb += unit.power_data.eq(self.power_data)
+        m.d.comb += Assume(~ResetSignal())
+
+        op_in = stream_rule(m, unit.ops, Assume, "ops")
+        color_out = stream_rule(m, unit.color, Assert, "color")
+
+        # The ops of one fragment: `first` exactly after a `last` (and at the start).
+        expect_first = Signal(init=1)
+        with m.If(unit.ops.valid):
+            m.d.comb += Assume(unit.ops.p.first == expect_first)
+        with m.If(op_in):
+            m.d.sync += expect_first.eq(unit.ops.p.last)
+
+        # Each fragment's floor colour and full-scale flag, queued in order.
+        op = unit.ops.p
+        floors = Array(Signal(3 * cfg.color_bits, name=f"floor_{i}") for i in range(_SLOTS))
+        full = Array(Signal(name=f"full_{i}") for i in range(_SLOTS))
+        head = Signal(range(_SLOTS))
+        tail = Signal(range(_SLOTS))
+        in_flight = Signal(range(_SLOTS + 1))
+        fragment_in = op_in & op.last
+        with m.If(fragment_in):
+            m.d.sync += [
+                floors[tail].eq(Cat(*(mul_unorm(op.gouraud[c], op.texel[c], cfg.color_bits)[:cfg.color_bits]
+                                      for c in range(3)))),
+                full[tail].eq(all_max(cfg, op.gouraud) & all_max(cfg, op.texel)),
+                tail.eq(tail + 1),
+            ]
+        with m.If(color_out):
+            m.d.sync += head.eq(head + 1)
+        m.d.sync += in_flight.eq(in_flight + fragment_in - color_out)
+
+        m.d.comb += [
+            Assert(in_flight <= LATENCY, "more fragments in flight than pipeline stages"),
+            Assert(~unit.color.valid | (in_flight > 0), "a colour without a fragment"),
+            Assert(unit.busy | (in_flight == 0), "a fragment lost: the unit is idle with a colour owed"),
+        ]
+        out = unit.color.p
+        with m.If(unit.color.valid):
+            floor = floors[head]
+            for c, name in enumerate(("r", "g", "b")):
+                lo = floor[c * cfg.color_bits:(c + 1) * cfg.color_bits]
+                m.d.comb += Assert(out[name] >= lo, f"{name} below the unlit colour: a sum wrapped")
+                m.d.comb += Assert(~full[head] | (out[name] == cfg.color_max),
+                                   f"{name} not saturated at full Gouraud colour and texel")
+        return m
+
+
+def all_max(cfg, rgb):
+    return (rgb[0] == cfg.color_max) & (rgb[1] == cfg.color_max) & (rgb[2] == cfg.color_max)

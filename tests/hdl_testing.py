@@ -1,0 +1,197 @@
+"""Shared pieces of the RTL tests: batched combinational evaluation and code-level streams."""
+
+from __future__ import annotations
+
+import numpy as np
+from amaranth.hdl import Cat, Module, Shape, Signal, Value
+from amaranth.sim import Simulator
+
+from gbump.model.config import EngineConfig
+from gbump.model.records import FragmentStream, fragment_dtype, triangle_dtype
+
+__all__ = ["comb_eval", "code_stream", "simulate", "send", "receive", "pack_fields", "unpack_fields", "SMALL"]
+
+# A configuration small enough for quick simulation that still exercises every unit:
+# 16-entry power table and palette (cheap reloads), 4 light slots.
+SMALL = EngineConfig(power_addr_bits=4, palette_index_bits=4)
+
+
+def simulate(module, *testbenches, deadline=None):
+    """Run async testbenches on ``module`` with a clock on the sync domain."""
+    sim = Simulator(module)
+    sim.add_clock(1e-8)
+    for tb in testbenches:
+        sim.add_testbench(tb)
+    if deadline is None:
+        sim.run()
+    else:
+        sim.run_until(deadline * 1e-8)
+
+
+def comb_eval(build, inputs: dict, vectors: dict, lanes: int = 32) -> dict:
+    """Evaluate a combinational circuit on many input vectors at once.
+
+    ``build(values)`` gets one Value per input name (of the shapes in
+    ``inputs``) and returns a dict of output Values; it is instantiated
+    ``lanes`` times so that one simulator step evaluates ``lanes`` vectors.
+    Returns int64 arrays per output name.
+    """
+    names = list(inputs)
+    shapes = {name: Shape.cast(inputs[name]) for name in names}
+    in_width = sum(s.width for s in shapes.values())
+    m = Module()
+    bus_in = Signal(in_width * lanes)
+    out_parts, out_shapes = [], None
+    for lane in range(lanes):
+        offset = lane * in_width
+        values = {}
+        for name in names:
+            sig = Signal(shapes[name], name=f"{name}_{lane}")
+            m.d.comb += sig.eq(bus_in[offset:offset + shapes[name].width])
+            offset += shapes[name].width
+            values[name] = sig
+        outputs = build(values)
+        if out_shapes is None:
+            out_shapes = {k: Value.cast(v).shape() for k, v in outputs.items()}
+        for k, v in outputs.items():
+            sig = Signal(out_shapes[k], name=f"out_{k}_{lane}")
+            m.d.comb += sig.eq(v)
+            out_parts.append(sig)
+    bus_out = Signal(sum(len(p) for p in out_parts))
+    m.d.comb += bus_out.eq(Cat(*out_parts))
+
+    count = len(next(iter(vectors.values())))
+    columns = {name: np.asarray(vectors[name], dtype=np.int64).reshape(count) for name in names}
+    results = {k: np.zeros(count, dtype=np.int64) for k in out_shapes}
+    out_width = sum(s.width for s in out_shapes.values())
+
+    async def bench(ctx):
+        for start in range(0, count, lanes):
+            packed = 0
+            shift = 0
+            stop = min(start + lanes, count)
+            for i in range(start, start + lanes):
+                for name in names:
+                    w = shapes[name].width
+                    value = int(columns[name][i]) if i < stop else 0
+                    packed |= (value & ((1 << w) - 1)) << shift
+                    shift += w
+            ctx.set(bus_in, packed)
+            word = ctx.get(bus_out)
+            for lane, i in enumerate(range(start, stop)):
+                shift = lane * out_width
+                for k, s in out_shapes.items():
+                    v = (word >> shift) & ((1 << s.width) - 1)
+                    if s.signed and v >> (s.width - 1):
+                        v -= 1 << s.width
+                    results[k][i] = v
+                    shift += s.width
+
+    sim = Simulator(m)
+    sim.add_testbench(bench)
+    sim.run()
+    return results
+
+
+def code_stream(cfg: EngineConfig, seed: int, triangles: int, per_triangle, *, extreme: bool = False,
+                enables=None, tables: int = 2, palettes: int = 1) -> FragmentStream:
+    """A stream of raw codes over each field's whole range (what the RTL's ports can carry).
+
+    ``extreme`` draws every value from its range's corners: normals and vectors
+    at -2**(bits-1), 0 and the top code, colours 0 or full, k codes above 1.0.
+    ``enables`` (one per triangle) fixes the enable patterns; ``per_triangle``
+    is an int or one count per triangle.
+    """
+    rng = np.random.default_rng(seed)
+    n = cfg.n_lights
+    counts = np.broadcast_to(np.asarray(per_triangle), (triangles,)).astype(np.int64)
+
+    def signed(bits, shape):
+        lo, hi = -(1 << (bits - 1)), (1 << (bits - 1)) - 1
+        if extreme:
+            return rng.choice([lo, lo + 1, -1, 0, 1, hi - 1, hi], size=shape)
+        return rng.integers(lo, hi + 1, size=shape)
+
+    def unsigned(top, shape):
+        if extreme:
+            return rng.choice([0, 1, top - 1, top], size=shape)
+        return rng.integers(0, top + 1, size=shape)
+
+    tri = np.zeros(triangles, dtype=triangle_dtype(cfg))
+    tri["light"] = signed(cfg.vector_bits, (triangles, n, 3))
+    tri["half"] = signed(cfg.vector_bits, (triangles, n, 3))
+    tri["diffuse_color"] = unsigned(cfg.color_max, (triangles, n, 3))
+    tri["specular_color"] = unsigned(cfg.color_max, (triangles, n, 3))
+    tri["k"] = unsigned((1 << cfg.k_bits) - 1, (triangles, n))
+    tri["enable"] = rng.integers(0, 1 << n, triangles) if enables is None else enables
+    tri["power_table"] = rng.integers(0, tables, triangles)
+    tri["palette"] = rng.integers(0, palettes, triangles)
+    total = int(counts.sum())
+    frag = np.zeros(total, dtype=fragment_dtype(cfg))
+    frag["triangle"] = np.repeat(np.arange(triangles), counts)
+    frag["gouraud"] = unsigned(cfg.color_max, (total, 3))
+    frag["texel"] = unsigned(cfg.color_max, (total, 3))
+    frag["normal"] = signed(cfg.normal_bits, (total, 3))
+    unperturbed = rng.random(total) < 0.2
+    frag["normal"][unperturbed] = (0, 0, cfg.normal_one - 1)
+    frag["index"] = rng.integers(0, cfg.palette_entries, total)
+    power = rng.integers(0, 1 << cfg.power_data_bits, (tables, cfg.power_entries))
+    palette = signed(cfg.normal_bits, (palettes, cfg.palette_entries, 3))
+    palette[:, 0] = (0, 0, cfg.normal_one - 1)
+    return FragmentStream(cfg, tri, frag, power, palette if palettes > 1 else palette[0])
+
+
+async def send(ctx, port, payloads, rng=None, stall=0.0):
+    """Offer each payload on stream ``port`` in turn, withholding ``valid`` at random."""
+    for value in payloads:
+        while rng is not None and rng.random() < stall:
+            await ctx.tick()
+        ctx.set(port.payload.as_value(), int(value))
+        ctx.set(port.valid, 1)
+        await ctx.tick().until(port.ready)
+        ctx.set(port.valid, 0)
+
+
+async def receive(ctx, port, count, rng=None, stall=0.0, cycles=None):
+    """Take ``count`` payloads from stream ``port``, withholding ``ready`` at random.
+
+    ``cycles``, if a list, receives the cycle number of each transfer.
+    """
+    got = []
+    cycle = 0
+    while len(got) < count:
+        ready = not (rng is not None and rng.random() < stall)
+        ctx.set(port.ready, int(ready))
+        _, _, valid, payload = await ctx.tick().sample(port.valid, port.payload.as_value())
+        if valid and ready:
+            got.append(payload)
+            if cycles is not None:
+                cycles.append(cycle)
+        cycle += 1
+    ctx.set(port.ready, 0)
+    return got
+
+
+def pack_fields(layout, columns: dict, count: int) -> list[int]:
+    """Payload integers of ``layout`` from per-leaf columns (leaf names as in ``leaf_fields``)."""
+    from gbump.hdl.layouts import leaf_fields
+
+    values = np.zeros(count, dtype=object)
+    for leaf in leaf_fields(layout):
+        column = np.asarray(columns[leaf.name], dtype=np.int64).reshape(count)
+        values = values | ((column & ((1 << leaf.width) - 1)).astype(object) << leaf.offset)
+    return [int(v) for v in values]
+
+
+def unpack_fields(layout, payloads) -> dict:
+    """Per-leaf int64 columns from payload integers (signed leaves sign-extended)."""
+    from gbump.hdl.layouts import leaf_fields
+
+    values = np.array(list(payloads), dtype=object)
+    out = {}
+    for leaf in leaf_fields(layout):
+        column = ((values >> leaf.offset) & ((1 << leaf.width) - 1)).astype(np.int64)
+        if leaf.signed:
+            column = np.where(column >> (leaf.width - 1), column - (1 << leaf.width), column)
+        out[leaf.name] = column
+    return out

@@ -1,0 +1,167 @@
+"""Whole frames: the fixed engine against its float twin, the stream contract, the CLI."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from gbump.model.config import EngineConfig
+from gbump.model.fragment import fragment_stage_fixed
+from gbump.model.frame_bounds import frame_error_bound
+from gbump.model.image_io import read_image
+from gbump.model.metrics import compare_images, error_image
+from gbump.model.records import check_stream
+from gbump.model.render import build_frame, compose, render_frame, render_scene
+from gbump.model.scene import load_scene, parse_scene
+
+SIZE = (96, 72)
+CONFIGS = {
+    "palette": EngineConfig(),
+    "direct": EngineConfig(normal_source="direct"),
+    "classic-skip": EngineConfig(normal_source="direct", pipeline_order="texture-blend", skip_unperturbed=True),
+    "narrow": EngineConfig(normal_source="direct", normal_bits=8, vector_bits=10, intensity_frac_bits=8,
+                           power_addr_bits=6, power_data_bits=8, color_dda_frac_bits=6),
+    "interpolated": EngineConfig(half_vector="interpolated", light_vector="interpolated"),
+}
+SCENES = ["torus-spheres", "sphere-bricks", "cylinder-smooth", "teapot-mexican-hat", "flat-artifact",
+          "checker-highlights"]
+
+
+@pytest.mark.parametrize("config", list(CONFIGS))
+@pytest.mark.parametrize("name", SCENES)
+def test_fixed_within_documented_bound_of_float(name, config):
+    cfg = CONFIGS[config]
+    scene = load_scene(name)
+    frame = build_frame(scene, cfg, SIZE)
+    fixed, floats = render_frame(frame, "fixed"), render_frame(frame, "float")
+    error = np.abs(fixed.image.astype(np.float64) - floats.image * cfg.color_max)
+    bound = frame_error_bound(cfg, scene, frame.stats["dda_max_steps"])
+    assert error.max() <= bound
+    assert error.max() > 0.5 * 0  # frames are compared, and they are not trivially empty:
+    assert frame.stats["fragments"] > 500
+
+
+def test_stream_rebuilds_the_image():
+    result = render_scene(load_scene("teapot-mexican-hat"), EngineConfig(), "fixed", SIZE)
+    stream = result.stream
+    check_stream(stream)
+    frags = stream.fragments
+    assert frags["x"].min() >= 0 and frags["x"].max() < SIZE[0] and frags["y"].max() < SIZE[1]
+    assert np.array_equal(fragment_stage_fixed(stream), result.colors)
+    assert np.array_equal(result.recompose(fragment_stage_fixed(stream)), result.image)
+    other = np.zeros_like(result.colors)
+    rebuilt = result.recompose(other)
+    covered = np.zeros(SIZE[::-1], bool)
+    covered[frags["y"], frags["x"]] = True
+    assert np.all(rebuilt[covered] == 0) and np.array_equal(rebuilt[~covered], result.image[~covered])
+
+
+def test_depth_is_early_and_in_order():
+    scene = load_scene("teapot-mexican-hat")
+    frame = build_frame(scene, EngineConfig(), SIZE)
+    f = frame.fragments
+    pix = f.y * SIZE[0] + f.x
+    order = np.lexsort((np.arange(len(pix)), pix))
+    same = pix[order][1:] == pix[order][:-1]
+    # Every later fragment at a pixel is strictly nearer than the one before it.
+    assert np.all(f.depth[order][1:][same] < f.depth[order][:-1][same])
+    assert same.any()   # the teapot overlaps itself (spout, handle)
+
+
+def test_compose_last_write_wins():
+    image = compose((3, 2), [0, 1, 0, 2], [0, 0, 0, 1], np.array([[1], [2], [3], [4]]) * np.ones(3, int), [9, 9, 9])
+    assert image[:, :, 0].tolist() == [[3, 2, 9], [9, 9, 4]]
+
+
+def test_palettes_per_bump_map():
+    text = """
+[camera]
+position = [0, -6, 0]
+[[light]]
+type = "distant"
+direction = [0.3, -1, 0.5]
+[[object]]
+mesh = "sphere"
+translate = [-1.2, 0, 0]
+[object.bump]
+pattern = "bricks"
+size = [64, 64]
+[[object]]
+mesh = "sphere"
+translate = [1.2, 0, 0]
+[object.bump]
+pattern = "sphere-caps"
+size = [64, 64]
+"""
+    cfg = EngineConfig()
+    scene = parse_scene(text)
+    result = render_scene(scene, cfg, "fixed", SIZE)
+    stream = result.stream
+    assert stream.palettes.shape == (2, cfg.palette_entries, 3)
+    assert set(np.unique(stream.triangles["palette"])) == {0, 1}
+    frame = build_frame(scene, cfg, SIZE)
+    error = np.abs(render_frame(frame, "fixed").image - render_frame(frame, "float").image * cfg.color_max)
+    assert error.max() <= frame_error_bound(cfg, scene, frame.stats["dda_max_steps"])
+
+
+def test_specular_free_material_and_k_factors():
+    text = """
+[camera]
+position = [0, -4, 0]
+[[light]]
+type = "distant"
+direction = [0.3, -1, 0.5]
+k = 0.5
+[[object]]
+mesh = "sphere"
+[object.material]
+diffuse = [0.6, 0.4, 0.2]
+"""
+    cfg = EngineConfig(normal_source="direct")
+    scene = parse_scene(text)
+    frame = build_frame(scene, cfg, SIZE)
+    fixed = render_frame(frame, "fixed")
+    assert np.all(fixed.stream.triangles["specular_color"] == 0)
+    assert np.all(fixed.stream.triangles["k"][:, 0] == cfg.k_one // 2)
+    floats = render_frame(frame, "float")
+    error = np.abs(fixed.image - floats.image * cfg.color_max)
+    assert error.max() <= frame_error_bound(cfg, scene, frame.stats["dda_max_steps"])
+
+
+def test_metrics():
+    a = np.zeros((4, 4, 3))
+    b = a.copy()
+    b[0, 0, 0] = 2 / 255
+    m = compare_images(a, b)
+    assert m["differing_pixels"] == 1 and np.isclose(m["max_abs_lsb"], 2)
+    assert np.isclose(m["mean_abs_lsb"], 2 / 48)
+    assert np.isclose(m["psnr_db"], 10 * np.log10(48 / (2 / 255) ** 2))
+    assert compare_images(a, a)["psnr_db"] == float("inf")
+    codes = np.full((4, 4, 3), 255, np.uint16)
+    assert compare_images(codes, np.ones((4, 4, 3)), 255)["max_abs_lsb"] == 0
+    assert error_image(a, b, gain=8)[0, 0, 0] == pytest.approx(16 / 255)
+
+
+def test_cli_render_json_and_image(tmp_path):
+    out = tmp_path / "frame.png"
+    done = subprocess.run([sys.executable, "-m", "gbump", "render", "flat-artifact", "--size", "64x48",
+                           "-o", str(out), "--compare", "float", "--json"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    assert report["fragments"] > 0 and report["triangles"]["culled"] > 0
+    assert report["compare"]["max_abs_lsb"] <= report["compare"]["bound_lsb"]
+    assert set(report["seconds"]) >= {"geometry", "raster", "fragment", "frame"}
+    image = read_image(out)
+    assert image.shape == (48, 64, 3) and image.max() > 0.2
+
+
+def test_cli_writes_exr_and_error_image(tmp_path):
+    done = subprocess.run([sys.executable, "-m", "gbump", "render", "sphere-bricks", "--size", "48x36",
+                           "--mode", "float", "-o", str(tmp_path / "f.exr"), "--compare", "ideal",
+                           "--error-image", str(tmp_path / "e.png")], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert "PSNR" in done.stdout
+    assert read_image(tmp_path / "f.exr").shape == (36, 48, 3)
+    assert read_image(tmp_path / "e.png").max() > 0
