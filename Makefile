@@ -17,12 +17,14 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	$(BIN)/gbump config --bounds
+	$(BIN)/gbump cosim torus-spheres --engine verilator --size 320x240 -o $(OUT)/cosim
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 --dist loadgroup -q
 
 bench: $(STAMP)
 	$(BIN)/python -m gbump.testbench.bench_fragment_stage
+	$(BIN)/python -m gbump.testbench.bench_cosim
 
 clean:
 	rm -rf $(OUT) build .pytest_cache

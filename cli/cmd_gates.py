@@ -31,7 +31,7 @@ def add_arguments(parser):
     parser.add_argument("--per-unit", action="store_true",
                         help="also print the figures of each unit (blending unit, power table, ...)")
     parser.add_argument("--sweep", metavar="SPEC",
-                        help="sweep TOML file, or 'paper' for the built-in sweep (see docs/gates.md)")
+                        help="sweep TOML file, or a built-in sweep: 'paper' or 'accuracy' (see docs/gates.md)")
     parser.add_argument("--out", metavar="DIR", default="out/gates",
                         help="directory for the sweep's CSV, markdown table and plot (default out/gates)")
     parser.add_argument("--jobs", type=_jobs, default=2, metavar="N",

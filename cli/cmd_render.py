@@ -42,15 +42,19 @@ def run(args) -> int:
     start = time.perf_counter()
     prepared = prepare_scene(scene, cfg)
     assets = time.perf_counter() - start
-    pieces = len(prepared.geometry.triangles)
-    with Progress(f"render {scene.name}", pieces) as bar:
-        frame = build_frame(prepared, size=args.size, progress=bar.advance)
+    with Progress(f"render {scene.name}", 1000) as bar:
+        def advance(done, total):
+            bar.advance(int(1000 * done / max(total, 1)) - bar.done)
+
+        frame = build_frame(prepared, size=args.size, progress=advance)
     result = render_frame(frame, args.mode)
     report = {
         "scene": scene.name, "mode": args.mode, "size": list(args.size),
         "fragments": result.stats["fragments"],
-        "triangles": {key: result.stats[key] for key in
-                      ("triangles", "drawn", "culled", "clipped_out", "zero_area", "zero_area_window", "degenerate_uv")},
+        "triangles": {
+            **{key: result.stats[key] for key in ("triangles", "drawn", "culled", "clipped_out", "degenerate_uv")},
+            "skipped": result.stats["zero_area"] + result.stats["zero_area_window"],
+        },
         "seconds": {"assets": round(assets, 6), **{key: round(value, 6) for key, value in result.timings.items()}},
     }
     if args.out:
@@ -80,7 +84,7 @@ def _print(report):
     t = report["triangles"]
     print(f"{report['scene']}: {report['mode']} {report['size'][0]}x{report['size'][1]}, "
           f"{report['fragments']} fragments, {t['drawn']} of {t['triangles']} triangles drawn "
-          f"({t['culled']} culled, {t['clipped_out']} clipped, {t['zero_area'] + t['zero_area_window']} zero-area), "
+          f"({t['culled']} culled, {t['clipped_out']} clipped, {t['skipped']} zero-area skipped), "
           f"{report['seconds']['frame']:.3f} s")
     if "compare" in report:
         c = report["compare"]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from amaranth.hdl import Module, Mux, Signal, signed, unsigned
+from amaranth.hdl import Cat, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -14,6 +14,9 @@ __all__ = ["BlendingUnit", "LATENCY"]
 
 # Register stages from an op's transfer into the unit to its colour on ``color``.
 LATENCY = 6
+
+# Each unit and the vector of the bump state it dots with the normal.
+_VECTOR_OF = {"diffuse": "light", "specular": "half"}
 
 
 class BlendingUnit(wiring.Component):
@@ -42,7 +45,7 @@ class BlendingUnit(wiring.Component):
     Attributes
     ----------
     ops : In(stream.Signature(op_layout(cfg)))
-        One light cycle per clock at most; ``ops.ready`` depends only on ``color.ready``.
+        One light cycle per clock at most; ``ops.ready`` depends only on ``color.ready`` and a register.
     color : Out(stream.Signature(color_layout(cfg)))
         One colour per fragment, in order.
     power_en, power_addr : Out
@@ -73,84 +76,80 @@ class BlendingUnit(wiring.Component):
         return self._cfg
 
     def elaborate(self, platform):
+        # Each unit's values carry its name: `diffuse_dot`, `specular_modulated`, ...
+        # An absent unit has no fields, so nothing of it is elaborated.
         m = Module()
         cfg = self._cfg
-        diffuse, specular = cfg.diffuse_unit, cfg.specular_unit
+        units = [unit for unit in _VECTOR_OF if getattr(cfg, f"{unit}_unit")]
         advance = Signal()
         m.d.comb += [advance.eq(~self.color.valid | self.color.ready), self.ops.ready.eq(advance)]
 
-        def stage(name, fields):
-            # A pipeline register that loads on `advance`; `valid` marks an op in it.
-            reg = Signal(data.StructLayout({"valid": 1, **fields}), name=name)
-            return reg
-
-        def load(reg, **values):
-            with m.If(advance):
-                m.d.sync += [reg[key].eq(value) for key, value in values.items()]
-
         rgb = rgb_layout(cfg)
-        carry = {"first": 1, "last": 1, "gouraud": rgb, "texel": rgb}
-        colours = {}
-        if diffuse:
-            colours["diffuse_color"] = rgb
-        if specular:
-            colours["specular_color"] = rgb
         dot = signed(cfg.dot_bits)
         intensity = unsigned(cfg.intensity_bits)
-        accum = data.ArrayLayout(unsigned(cfg.accum_bits), 3)
+        sums = data.ArrayLayout(unsigned(cfg.accum_bits), 3)
+        carried = {"valid": 1, "first": 1, "last": 1, "gouraud": rgb, "texel": rgb,
+                   **{f"{unit}_color": rgb for unit in units}}
+
+        def register(name, fields, values):
+            # A pipeline register: every field loads on `advance`, and only then.
+            reg = Signal(data.StructLayout(fields), name=name)
+            with m.If(advance):
+                m.d.sync += [reg[key].eq(value) for key, value in values.items()]
+            return reg
+
+        def carry(reg):
+            return {key: reg[key] for key in carried}
+
+        def sum_of(reg, unit, c):
+            return reg[f"{unit}_sum"][c] if unit in units else None
 
         op = self.ops.p
-        s1 = stage("dot", {**carry, **colours, "k": cfg.k_bits,
-                           **({"dot_l": dot} if diffuse else {}), **({"dot_h": dot} if specular else {})})
-        load(s1, valid=self.ops.valid, first=op.first, last=op.last, gouraud=op.gouraud, texel=op.texel,
-             k=op.k, **{name: op[name] for name in colours},
-             **({"dot_l": stages.raw_dot(op.normal, op.light)} if diffuse else {}),
-             **({"dot_h": stages.raw_dot(op.normal, op.half)} if specular else {}))
+        s1 = register("dot", {**carried, "k": cfg.k_bits, **{f"{unit}_dot": dot for unit in units}}, {
+            "valid": self.ops.valid, **{key: op[key] for key in carried if key != "valid"}, "k": op.k,
+            **{f"{unit}_dot": stages.raw_dot(op.normal, op[_VECTOR_OF[unit]]) for unit in units},
+        })
 
-        s2 = stage("intensity", {**carry, **colours, "k": cfg.k_bits,
-                                 **({"fd": intensity} if diffuse else {})})
-        load(s2, valid=s1.valid, first=s1.first, last=s1.last, gouraud=s1.gouraud, texel=s1.texel,
-             k=stages.saturate_k(cfg, s1.k), **{name: s1[name] for name in colours},
-             **({"fd": stages.diffuse_intensity(cfg, s1.dot_l)} if diffuse else {}))
-        if specular:
-            # The table's read register belongs to stage 2: it loads exactly when s2 does.
-            m.d.comb += [self.power_en.eq(advance), self.power_addr.eq(stages.power_address(cfg, s1.dot_h))]
+        fd = {"diffuse_intensity": stages.diffuse_intensity(cfg, s1.diffuse_dot)} if "diffuse" in units else {}
+        s2 = register("intensity", {**carried, "k": cfg.k_bits, **{key: intensity for key in fd}},
+                      {**carry(s1), "k": stages.saturate_k(cfg, s1.k), **fd})
+        if "specular" in units:
+            # The power table's read register is stage 2's specular intensity: it loads when s2 does.
+            m.d.comb += [self.power_en.eq(advance), self.power_addr.eq(stages.power_address(cfg, s1.specular_dot))]
 
-        s3 = stage("modulated", {**carry, **colours, **({"fdk": intensity} if diffuse else {}),
-                                 **({"fsk": intensity} if specular else {})})
-        load(s3, valid=s2.valid, first=s2.first, last=s2.last, gouraud=s2.gouraud, texel=s2.texel,
-             **{name: s2[name] for name in colours},
-             **({"fdk": stages.modulate_k(cfg, s2.fd, s2.k)} if diffuse else {}),
-             **({"fsk": stages.modulate_k(cfg, stages.specular_intensity(cfg, self.power_data), s2.k)}
-                if specular else {}))
+        def intensity_of(unit):
+            if unit == "diffuse":
+                return s2.diffuse_intensity
+            return stages.specular_intensity(cfg, self.power_data)
 
-        # Stage 4 holds the running sums; `valid` marks them final (the fragment's last op).
-        s4 = stage("sums", {"gouraud": rgb, "texel": rgb, **({"acc_d": accum} if diffuse else {}),
-                            **({"acc_s": accum} if specular else {})})
+        s3 = register("modulated", {**carried, **{f"{unit}_modulated": intensity for unit in units}}, {
+            **carry(s2), **{f"{unit}_modulated": stages.modulate_k(cfg, intensity_of(unit), s2.k) for unit in units},
+        })
+
+        # Stage 4 holds the running sums; its `valid` marks them final (the fragment's last light added).
+        s4 = Signal(data.StructLayout({"valid": 1, "gouraud": rgb, "texel": rgb,
+                                       **{f"{unit}_sum": sums for unit in units}}), name="sums")
         with m.If(advance):
             m.d.sync += [s4.valid.eq(s3.valid & s3.last), s4.gouraud.eq(s3.gouraud), s4.texel.eq(s3.texel)]
             with m.If(s3.valid):
-                for acc, intensity_of, colour_of in (("acc_d", "fdk", "diffuse_color"),
-                                                     ("acc_s", "fsk", "specular_color")):
-                    if colour_of in colours:
-                        for c in range(3):
-                            term = s3[intensity_of] * s3[colour_of][c]
-                            m.d.sync += s4[acc][c].eq(Mux(s3.first, 0, s4[acc][c]) + term)
+                for unit in units:
+                    for c in range(3):
+                        acc = s4[f"{unit}_sum"][c]
+                        term = s3[f"{unit}_modulated"] * s3[f"{unit}_color"][c]
+                        m.d.sync += acc.eq(Mux(s3.first, 0, acc) + term)
 
-        def sums(reg, c):
-            return (reg.acc_d[c] if diffuse else None), (reg.acc_s[c] if specular else None)
+        kept = {"specular_sum": sums} if "specular" in units else {}
+        s5 = register("lit", {"valid": 1, "lit": rgb, "texel": rgb, **kept}, {
+            "valid": s4.valid, "texel": s4.texel, **{key: s4[key] for key in kept},
+            "lit": Cat(stages.lit_colour(cfg, s4.gouraud[c], sum_of(s4, "diffuse", c), sum_of(s4, "specular", c))
+                       for c in range(3)),
+        })
 
-        s5 = stage("lit", {"lit": rgb, "texel": rgb, **({"acc_s": accum} if specular else {})})
-        load(s5, valid=s4.valid, texel=s4.texel, **({"acc_s": s4.acc_s} if specular else {}))
         with m.If(advance):
-            m.d.sync += [s5.lit[c].eq(stages.lit_colour(cfg, s4.gouraud[c], *sums(s4, c))) for c in range(3)]
-
-        out = self.color
-        with m.If(advance):
-            m.d.sync += out.valid.eq(s5.valid)
+            m.d.sync += self.color.valid.eq(s5.valid)
             for c, name in enumerate(("r", "g", "b")):
-                acc_s = s5.acc_s[c] if specular else None
-                m.d.sync += out.p[name].eq(stages.final_colour(cfg, s5.lit[c], s5.texel[c], acc_s))
+                colour = stages.final_colour(cfg, s5.lit[c], s5.texel[c], sum_of(s5, "specular", c))
+                m.d.sync += self.color.p[name].eq(colour)
 
-        m.d.comb += self.busy.eq(s1.valid | s2.valid | s3.valid | s4.valid | s5.valid | out.valid)
+        m.d.comb += self.busy.eq(s1.valid | s2.valid | s3.valid | s4.valid | s5.valid | self.color.valid)
         return m

@@ -62,7 +62,7 @@ class LightLoop(wiring.Component):
         texel = Signal(rgb_layout(cfg))
         remaining = Signal(n)
         first_op = Signal()
-        held = self.busy
+        held = self.busy  # the fragment register holds a fragment
 
         slot = Signal(range(max(n, 2)))  # one bit even for one slot: no zero-width switch
         for i in reversed(range(n)):

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from amaranth.hdl import Module
+from amaranth.hdl import Cat, Module
 from amaranth.lib import stream, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -118,5 +118,5 @@ class FragmentPipeline(wiring.Component):
         wiring.connect(m, light_loop.ops, blend.ops)
         wiring.connect(m, blend.color, out_buffer.i)
         wiring.connect(m, out_buffer.o, wiring.flipped(self.color))
-        m.d.comb += self.idle.eq(~(busy[0] | busy[1] | busy[2] | (busy[3] if len(busy) > 3 else 0)))
+        m.d.comb += self.idle.eq(~Cat(*busy).any())
         return m

@@ -11,6 +11,7 @@ from amaranth.hdl import Shape
 from amaranth.lib import data, wiring
 
 from .layouts import leaf_fields
+from .rtl_config import rtl_config
 from .top import FragmentPipeline, fragment_latency, pipeline_signature
 
 __all__ = ["MODULE_NAME", "LINT_WAIVERS", "generate_verilog", "port_description"]
@@ -24,6 +25,7 @@ LINT_WAIVERS = ("DECLFILENAME", "PROCASSINIT", "UNUSEDSIGNAL", "WIDTHEXPAND")
 
 def generate_verilog(cfg, out_dir) -> list[Path]:
     """Write ``gbump_fragment_pipeline.v`` and ``ports.json`` into ``out_dir``; return their paths."""
+    rtl_config(cfg, "FragmentPipeline")  # before the component exists: a refused one would warn unused
     top = FragmentPipeline(cfg)
     # No source locations: the output depends on the configuration only, not on the checkout.
     text = verilog.convert(top, name=MODULE_NAME, emit_src=False, strip_internal_attrs=True)

@@ -71,11 +71,6 @@ class BumpMap(Map2D):
             n = n / np.linalg.norm(n, axis=1, keepdims=True)
         return n
 
-    def unperturbed_texels(self) -> np.ndarray:
-        """Flat boolean mask of the texels that hold exactly (0, 0, 1)."""
-        flat = self.values.reshape(-1, 3)
-        return (flat[:, 0] == 0) & (flat[:, 1] == 0) & (flat[:, 2] == 1)
-
 
 def make_bump_map(spec, base_dir, where) -> BumpMap:
     """The bump map of a scene's ``bump`` table (a :class:`~gbump.model.scene.BumpSpec`)."""

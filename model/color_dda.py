@@ -45,11 +45,13 @@ def dda_setup(cfg: EngineConfig, setup: Setup, corner_colors):
     return start, gx, gy
 
 
-def dda_max_steps(setup: Setup, spans: Spans, frags: Fragments) -> int:
-    """The largest ``(x − x_s) + (y − y_s)`` of any fragment (the DDA's longest walk)."""
-    if not len(frags.x):
+def dda_max_steps(setup: Setup, spans: Spans) -> int:
+    """The largest ``(x − x_s) + (y − y_s)`` over every span's last pixel: no fragment
+    of the frame is farther from its start pixel (the DDA's longest walk)."""
+    if not len(spans.piece):
         return 0
-    return int(((frags.x - setup.px0[frags.piece]) + (frags.y - setup.py0[frags.piece])).max())
+    p = spans.piece
+    return int(((spans.x1 - setup.px0[p]) + (spans.y - setup.py0[p])).max())
 
 
 def dda_colors(cfg: EngineConfig, setup: Setup, spans: Spans, frags: Fragments, dda) -> np.ndarray:

@@ -21,6 +21,6 @@ def frame_error_bound(cfg: EngineConfig, scene, steps: int) -> float:
     lights = len(scene.bump_lights)
     unit_k = all(light.k in (0.0, 1.0) for light in scene.bump_lights)
     stage = max(fragment_error_bound(cfg, obj.material.shininess, lights, unit_k).output_lsb
-                for obj in scene.objects) if lights else 0.5
+                for obj in scene.objects)
     textured = any(obj.material.texture is not None for obj in scene.objects)
     return stage + dda_error_bound(cfg, steps) + (0.5 if textured else 0.0)

@@ -135,24 +135,27 @@ def float_bump_states(cfg: EngineConfig, geo: SceneGeometry, view: View, scene, 
     (:func:`vertex_frames`), with the vertex's view vector for H.
     """
     n_slots, lights = cfg.n_lights, scene.bump_lights
-    count = len(selected)
+    count, used = len(selected), len(lights)
     frame = tuple(f[selected] for f in frames[:3])
     views = triangle_view_vectors(geo, view, selected)
     objects = geo.triangle_object[selected]
+    l_world = np.array([light.direction for light in lights]).reshape(used, 3)
+    h_world = l_world[None] + views[:, None]
+    h_world /= np.maximum(np.linalg.norm(h_world, axis=2, keepdims=True), 1e-300)
     light = np.zeros((count, n_slots, 3))
     half = np.zeros((count, n_slots, 3))
-    diffuse = np.zeros((count, n_slots, 3))
-    specular = np.zeros((count, n_slots, 3))
-    k = np.zeros((count, n_slots))
+    for c, axis in enumerate(frame):
+        light[:, :used, c] = axis @ l_world.T
+        half[:, :used, c] = np.einsum("tc,tlc->tl", axis, h_world)
+    colors = np.array([light.color for light in lights]).reshape(used, 3)
     diffuse_of = np.array([obj.material.diffuse for obj in geo.objects])
     specular_of = np.array([obj.material.specular for obj in geo.objects])
-    for slot, bump_light in enumerate(lights):
-        l_world = np.asarray(bump_light.direction)
-        light[:, slot] = _in_frame(frame, np.broadcast_to(l_world, views.shape))
-        half[:, slot] = _in_frame(frame, _unit(l_world + views))
-        diffuse[:, slot] = np.asarray(bump_light.color) * diffuse_of[objects]
-        specular[:, slot] = np.asarray(bump_light.color) * specular_of[objects]
-        k[:, slot] = bump_light.k
+    diffuse = np.zeros((count, n_slots, 3))
+    specular = np.zeros((count, n_slots, 3))
+    diffuse[:, :used] = (colors[None] * diffuse_of[:, None])[objects]
+    specular[:, :used] = (colors[None] * specular_of[:, None])[objects]
+    k = np.zeros((count, n_slots))
+    k[:, :used] = [light.k for light in lights]
     tri = np.zeros(count, dtype=float_triangle_dtype(cfg))
     tri["light"], tri["half"], tri["k"] = light, half, k
     tri["diffuse_color"], tri["specular_color"] = diffuse, specular
@@ -182,7 +185,7 @@ def _unit(v):
     return v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-300)
 
 
-def vertex_tangents(positions, uvs, triangles, frames):
+def vertex_tangents(positions, triangles, frames):
     """Per-vertex tangent directions (V, 3) along u and v: the sum of the adjacent
     triangles' orthonormal T and B (for the ``ideal`` rendering's per-pixel frame)."""
     t, b = frames[0], frames[1]

@@ -18,6 +18,8 @@ import numpy as np
 from .errors import SceneError
 from .teapot_data import PATCHES, VERTICES
 
+POSITION_LIMIT = 1e6
+
 __all__ = ["Mesh", "sphere", "torus", "cylinder", "rectangle", "teapot", "grid_triangles", "smooth_normals"]
 
 
@@ -48,6 +50,9 @@ class Mesh:
                 raise SceneError(f"{where}: mesh {name} have shape {array.shape}, expected {shape}")
             if not np.all(np.isfinite(array)):
                 raise SceneError(f"{where}: mesh {name} hold NaN or infinite values")
+        if len(self.positions) and np.abs(self.positions).max() > POSITION_LIMIT:
+            raise SceneError(f"{where}: mesh positions must lie within ±{POSITION_LIMIT:g} "
+                             f"(after the object's transform), not {np.abs(self.positions).max():g}")
         tri = self.triangles
         if tri.ndim != 2 or tri.shape[1] != 3:
             raise SceneError(f"{where}: mesh triangles have shape {tri.shape}, expected (T, 3)")
@@ -89,7 +94,7 @@ def _grid(nu, nv):
 def _segments(nu, nv, where, minimum=(1, 1)):
     for n, lo, name in ((nu, minimum[0], "u"), (nv, minimum[1], "v")):
         if isinstance(n, bool) or not isinstance(n, int) or not lo <= n <= 4096:
-            raise SceneError(f"{where}: segments along {name} must be an integer between {lo} and 4096, not {n!r}")
+            raise SceneError(f"{where}: the count along {name} must be an integer between {lo} and 4096, not {n!r}")
 
 
 def sphere(radius=1.0, nu=32, nv=16, where="sphere") -> Mesh:

@@ -49,17 +49,18 @@ class PreparedScene:
 
 
 def object_mesh(obj, scene: Scene) -> Mesh:
-    spec, where = obj.mesh, f"{scene.source}: {obj.key}"
+    spec, where = obj.mesh, f"{scene.source}: key '{obj.key}'"
     p = spec.params
+    segments = f"{scene.source}: key '{obj.key}.segments'"
     if spec.kind == "obj":
         mesh = read_obj(scene.base_dir / spec.file)
     elif spec.kind == "teapot":
-        mesh = teapot(p["density"], where)
+        mesh = teapot(p["density"], f"{scene.source}: key '{obj.key}.density'")
     else:
-        maker = {"sphere": lambda: sphere(p["radius"], *p["segments"], where=where),
-                 "torus": lambda: torus(p["major"], p["minor"], *p["segments"], where=where),
-                 "cylinder": lambda: cylinder(p["radius"], p["height"], *p["segments"], where=where),
-                 "rectangle": lambda: rectangle(p["width"], p["height"], *p["segments"], where=where)}
+        maker = {"sphere": lambda: sphere(p["radius"], *p["segments"], where=segments),
+                 "torus": lambda: torus(p["major"], p["minor"], *p["segments"], where=segments),
+                 "cylinder": lambda: cylinder(p["radius"], p["height"], *p["segments"], where=segments),
+                 "rectangle": lambda: rectangle(p["width"], p["height"], *p["segments"], where=segments)}
         mesh = maker[spec.kind]()
     return mesh.transformed(obj.transform).check(where)
 
@@ -90,7 +91,7 @@ def prepare_scene(scene: Scene, cfg: EngineConfig) -> PreparedScene:
         objects=list(scene.objects),
     )
     frames = bump_frames(geo.positions, geo.uvs, geo.triangles)
-    tangents = vertex_tangents(geo.positions, geo.uvs, geo.triangles, frames)
+    tangents = vertex_tangents(geo.positions, geo.triangles, frames)
     where = [f"{scene.source}: {obj.key}" for obj in scene.objects]
     maps = [make_bump_map(obj.bump, scene.base_dir, w + ".bump") for obj, w in zip(scene.objects, where)]
     textures = [make_texture(obj.material, scene.base_dir, w + ".material") for obj, w in zip(scene.objects, where)]

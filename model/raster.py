@@ -27,7 +27,7 @@ import numpy as np
 from .clipping import clip_triangles
 from .config import EngineConfig
 
-__all__ = ["Setup", "Spans", "Fragments", "setup_triangles", "rasterize", "coverage", "edge_values", "window_coords"]
+__all__ = ["Setup", "Spans", "Fragments", "setup_triangles", "rasterize", "coverage", "window_coords"]
 
 _BATCH_AREA = 1 << 21  # candidate pixels per rasterization pass
 
@@ -71,11 +71,12 @@ class Setup:
 
 @dataclass
 class Spans:
-    """Non-empty spans: ``piece``, pixel row ``y`` and first pixel ``x0`` (each (R,))."""
+    """Non-empty spans: ``piece``, pixel row ``y``, first and last pixel ``x0``, ``x1`` (each (R,))."""
 
     piece: np.ndarray
     y: np.ndarray
     x0: np.ndarray
+    x1: np.ndarray
 
 
 @dataclass
@@ -168,7 +169,10 @@ def _ceil_div(n, d):
 
 
 def rasterize(cfg: EngineConfig, setup: Setup, size, progress=None):
-    """Spans and every fragment that passes the early depth test, in stream order."""
+    """Spans and every fragment that passes the early depth test, in stream order.
+
+    ``progress``, if given, is called as ``progress(done, total)`` (in pieces) after each pass.
+    """
     width, height = size
     zbuf = np.full(width * height, 1 << cfg.depth_bits, dtype=np.int64)
     rows = np.maximum(setup.py1 - setup.py0 + 1, 0)
@@ -182,8 +186,8 @@ def rasterize(cfg: EngineConfig, setup: Setup, size, progress=None):
         span_parts.append(spans)
         frag_parts.append(_early_depth(frags, zbuf, width))
         if progress is not None:
-            progress(stop - start)
-    spans = Spans(*(_cat([getattr(p, f) for p in span_parts]) for f in ("piece", "y", "x0")))
+            progress(stop, len(setup.source))
+    spans = Spans(*(_cat([getattr(p, f) for p in span_parts]) for f in ("piece", "y", "x0", "x1")))
     frags = Fragments(*(_cat([getattr(p, f) for p in frag_parts]) for f in ("row", "piece", "x", "y", "depth")))
     return spans, frags
 
@@ -229,7 +233,7 @@ def _raster_batch(cfg, setup, start, stop, rows):
     count = hi - lo + 1
     nonempty = count > 0
     piece, py, lo, count = piece[nonempty], py[nonempty], lo[nonempty], count[nonempty]
-    spans = Spans(piece, py, lo)
+    spans = Spans(piece, py, lo, lo + count - 1)
     row = np.repeat(np.arange(len(piece)), count)
     offset = np.arange(len(row)) - np.repeat(np.cumsum(count) - count, count)
     z0, dz = _span_depth(setup, spans)
@@ -254,43 +258,32 @@ def _early_depth(frags: Fragments, zbuf, width) -> Fragments:
     """Keep the fragments nearer than every earlier one at their pixel; update ``zbuf``."""
     pix = frags.y * width + frags.x
     hits = np.bincount(pix, minlength=len(zbuf))
-    shared = hits[pix] > 1
-    # A pixel hit once in this batch only meets the buffer; the others need the ordered test.
+    shared = hits.take(pix) > 1
+    if not shared.any():
+        # Every pixel is hit once in this batch: each fragment meets only the buffer.
+        ok = frags.depth < zbuf.take(pix)
+        zbuf[pix[ok]] = frags.depth[ok]
+        return frags if ok.all() else _select(frags, np.flatnonzero(ok))
     single = np.flatnonzero(~shared)
     passed = single[frags.depth[single] < zbuf[pix[single]]]
     zbuf[pix[passed]] = frags.depth[passed]
     multi = np.flatnonzero(shared)
-    if len(multi):
-        order = multi[np.argsort(pix[multi], kind="stable")]
-        p, d = pix[order], frags.depth[order]
-        start = np.ones(len(p), bool)
-        start[1:] = p[1:] != p[:-1]
-        segment = np.cumsum(start) - 1
-        # Offsetting each pixel's run below all earlier runs lets one running minimum restart per pixel.
-        shifted = d - (segment << 33)
-        running = np.minimum.accumulate(shifted)
-        before = np.empty_like(running)
-        before[0] = np.iinfo(np.int64).max
-        before[1:] = running[:-1]
-        ok = (shifted < before) & (d < zbuf[p])
-        ends = np.flatnonzero(np.append(start[1:], True))
-        zbuf[p[ends]] = np.minimum(zbuf[p[ends]], running[ends] + (segment[ends] << 33))
-        passed = np.sort(np.concatenate([passed, order[ok]]))
-    return Fragments(*(getattr(frags, f)[passed] for f in ("row", "piece", "x", "y", "depth")))
+    order = multi[np.argsort(pix[multi], kind="stable")]
+    p, d = pix[order], frags.depth[order]
+    start = np.ones(len(p), bool)
+    start[1:] = p[1:] != p[:-1]
+    segment = np.cumsum(start) - 1
+    # Offsetting each pixel's run below all earlier runs lets one running minimum restart per pixel.
+    shifted = d - (segment << 33)
+    running = np.minimum.accumulate(shifted)
+    before = np.empty_like(running)
+    before[0] = np.iinfo(np.int64).max
+    before[1:] = running[:-1]
+    ok = (shifted < before) & (d < zbuf[p])
+    ends = np.flatnonzero(np.append(start[1:], True))
+    zbuf[p[ends]] = np.minimum(zbuf[p[ends]], running[ends] + (segment[ends] << 33))
+    return _select(frags, np.sort(np.concatenate([passed, order[ok]])))
 
 
-def edge_values(setup: Setup, spans: Spans, frags: Fragments):
-    """The three edge functions (3, N) int64 at each fragment's pixel centre.
-
-    Per span: f at its first pixel; per fragment: plus ``a·2h`` per pixel step.
-    ``f_k / area`` are the window-space barycentrics of corner k.
-    """
-    s, h, p = setup, setup.half, spans.piece
-    xc = (2 * spans.x0 + 1) * h
-    yc = (2 * spans.y + 1) * h
-    step = frags.x - spans.x0[frags.row]
-    out = np.empty((3, len(frags.x)), dtype=np.int64)
-    for k in range(3):
-        at_start = s.edge_a[p, k] * xc + s.edge_b[p, k] * yc + s.edge_c[p, k]
-        out[k] = at_start[frags.row] + step * (2 * h * s.edge_a[p, k])[frags.row]
-    return out
+def _select(frags: Fragments, keep) -> Fragments:
+    return Fragments(*(getattr(frags, f).take(keep) for f in ("row", "piece", "x", "y", "depth")))

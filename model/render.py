@@ -18,6 +18,7 @@ differ only in what reaches the pixels:
 from __future__ import annotations
 
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,8 +29,8 @@ from .config import EngineConfig
 from .fixedpoint import signed_code, unorm_code
 from .fragment import fragment_stage_fixed, fragment_stage_float
 from .geometry import float_bump_states, vertex_colors
-from .prepare import PreparedScene, prepare_scene
 from .interpolate import linear_attribute, perspective_attribute, span_edges
+from .prepare import PreparedScene, prepare_scene
 from .quantize import bary_code, quantize_triangles
 from .raster import Fragments, Setup, Spans, rasterize, setup_triangles
 from .records import FloatFragmentStream, FragmentStream, float_fragment_dtype, fragment_dtype, interpolates
@@ -38,6 +39,9 @@ from .scene import Scene
 __all__ = ["MODES", "Frame", "RenderResult", "render_scene", "build_frame", "render_frame", "compose"]
 
 MODES = ("fixed", "float", "ideal")
+
+_PARALLEL_FRAGMENTS = 1 << 17
+_POOL = ThreadPoolExecutor(max_workers=2)
 
 
 @dataclass
@@ -77,10 +81,28 @@ class Frame:
 
 @dataclass
 class RenderResult:
-    """Attributes: ``mode``, ``size`` (w, h), ``image`` ((h, w, 3): uint16 codes for
-    ``fixed``, float64 in [0, 1] otherwise), ``stream`` (fixed), ``float_stream``
-    (float), ``colors`` (per fragment, as in the image), ``background`` (as in the
-    image), ``color_max``, ``stats``, ``timings`` (seconds per stage)."""
+    """One rendered frame.
+
+    Attributes
+    ----------
+    mode : str
+    size : (width, height)
+    image : (height, width, 3) uint16 codes (``fixed``) or float64 in [0, 1]
+    stream : FragmentStream or None
+        The fixed mode's stream: what the RTL receives.
+    float_stream : FloatFragmentStream or None
+        The float mode's stream.
+    colors : (N, 3)
+        The colour of every fragment, in stream order and in the image's type.
+    background : (3,)
+        The colour of pixels no fragment reaches, in the image's type.
+    color_max : int
+        The code of 1.0 (``fixed``).
+    stats, timings : dict
+        Counts (triangles, fragments, fragment-stage events) and seconds per stage.
+    xy : (x, y)
+        The pixel of every fragment, in stream order.
+    """
 
     mode: str
     size: tuple
@@ -97,11 +119,6 @@ class RenderResult:
     def recompose(self, colors) -> np.ndarray:
         """The image with these per-fragment colours (e.g. the RTL's) in place of the model's."""
         return compose(self.size, *self.xy, colors, self.background)
-
-    def float_image(self) -> np.ndarray:
-        if np.issubdtype(self.image.dtype, np.integer):
-            return self.image.astype(np.float64) / self.color_max
-        return self.image
 
 
 def compose(size, x, y, colors, background) -> np.ndarray:
@@ -134,6 +151,8 @@ def build_frame(scene_or_prepared, cfg: EngineConfig | None = None, size=(640, 4
         start = _tick(timings, "assets", start)
     else:
         prepared = scene_or_prepared
+        if cfg is not None and cfg != prepared.cfg:
+            raise ValueError("the scene was prepared for another configuration; prepare it again")
     cfg, geo, scene = prepared.cfg, prepared.geometry, prepared.scene
     view = make_view(scene.camera, *size)
     colors = vertex_colors(geo, view, scene)
@@ -156,7 +175,7 @@ def build_frame(scene_or_prepared, cfg: EngineConfig | None = None, size=(640, 4
         "drawn": int(len(first)),
         "degenerate_uv": int(np.count_nonzero(prepared.frames[4][source[first]])),
         "fragments": int(len(source)),
-        "dda_max_steps": dda_max_steps(setup, spans, frags),
+        "dda_max_steps": dda_max_steps(setup, spans),
     })
     _tick(timings, "raster", start)
     return Frame(prepared, view, tuple(size), setup, spans, frags, source, uv, corner_colors, stats, timings, edges)
@@ -194,9 +213,7 @@ def render_frame(frame: Frame, mode: str = "fixed") -> RenderResult:
         if mode == "fixed":
             stream = _fixed_stream(frame, triangle_index, float_tri, normals, indices, texels)
             start = _tick(timings, "stream", start)
-            stage_stats = {}
-            colors = fragment_stage_fixed(stream, stage_stats)
-            stats["stage"] = stage_stats
+            colors, stats["stage"] = _fixed_colors(stream)
             background = unorm_code(frame.prepared.scene.background, cfg.color_max).astype(np.uint16)
         else:
             float_stream = _float_stream(frame, triangle_index, float_tri, normals, indices, texels)
@@ -210,6 +227,31 @@ def render_frame(frame: Frame, mode: str = "fixed") -> RenderResult:
     timings["frame"] = sum(v for k, v in timings.items() if k != "assets")
     return RenderResult(mode, frame.size, image, stream, float_stream, colors, background, cfg.color_max,
                         stats, timings, xy)
+
+
+def _fixed_colors(stream: FragmentStream):
+    """``fragment_stage_fixed`` on the stream, in two halves on two threads for large frames.
+
+    NumPy releases the GIL inside its array loops, so the halves overlap on a
+    two-core machine; the colours are those of one call, and so are the event
+    counts, which are summed.
+    """
+    n = len(stream.fragments)
+    if n < _PARALLEL_FRAGMENTS:
+        stats = {}
+        return fragment_stage_fixed(stream, stats), stats
+    halves = [FragmentStream(stream.cfg, stream.triangles, stream.fragments[a:b], stream.power_tables, stream.palette)
+              for a, b in ((0, n // 2), (n // 2, n))]
+    parts = [{}, {}]
+    colors = list(_POOL.map(fragment_stage_fixed, halves, parts))
+    stats = {}
+    for part in parts:
+        for key, value in part.items():
+            if isinstance(value, list):
+                stats[key] = [a + b for a, b in zip(stats.get(key, [0] * len(value)), value)]
+            else:
+                stats[key] = stats.get(key, 0) + value
+    return np.concatenate(colors), stats
 
 
 def _stream_parts(frame: Frame, mode: str):

@@ -18,7 +18,7 @@ from .builtin_scenes import BUILTIN_SCENES
 from .bumpmap import FILTERS
 from .errors import SceneError
 from .heightfield import PATTERNS
-from .scene_reader import REQUIRED, Table
+from .scene_reader import Table
 
 __all__ = [
     "Camera", "DistantLight", "PointLight", "SpotLight", "Material", "BumpSpec", "MeshSpec",

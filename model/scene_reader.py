@@ -12,9 +12,10 @@ import math
 
 from .errors import SceneError
 
-__all__ = ["Table", "REQUIRED"]
+__all__ = ["Table", "REQUIRED", "LIMIT"]
 
 REQUIRED = object()
+LIMIT = 1e6  # no number of a scene may exceed this magnitude: products of coordinates stay finite
 
 
 class Table:
@@ -30,9 +31,6 @@ class Table:
     def error(self, name: str, detail: str) -> SceneError:
         return SceneError(f"{self.source}: key '{self.key(name)}': {detail}")
 
-    def has(self, name: str) -> bool:
-        return name in self.data
-
     def _raw(self, name, default):
         self.read.add(name)
         if name not in self.data:
@@ -41,7 +39,7 @@ class Table:
             return default, False
         return self.data[name], True
 
-    def number(self, name, default=REQUIRED, lo=-math.inf, hi=math.inf, lo_open=False):
+    def number(self, name, default=REQUIRED, lo=-LIMIT, hi=LIMIT, lo_open=False):
         value, given = self._raw(name, default)
         if not given:
             return value
@@ -76,12 +74,12 @@ class Table:
             raise self.error(name, f"must be one of {', '.join(repr(c) for c in choices)}, not {value!r}")
         return value
 
-    def vector(self, name, size, default=REQUIRED, lo=-math.inf, hi=math.inf, nonzero=False, integer=False):
+    def vector(self, name, size, default=REQUIRED, lo=-LIMIT, hi=LIMIT, nonzero=False, integer=False):
         value, given = self._raw(name, default)
         if not given:
             return None if value is None else tuple(value)
         kind = "integers" if integer else "finite numbers"
-        bounds = "" if (lo, hi) == (-math.inf, math.inf) else f" between {lo:g} and {hi:g}"
+        bounds = f" between {lo:g} and {hi:g}"
         ok = isinstance(value, list) and len(value) == size and all(
             not isinstance(x, bool) and isinstance(x, int if integer else (int, float))
             and math.isfinite(x) and lo <= x <= hi for x in value)

@@ -6,7 +6,8 @@ The peer (``shared/peers/llvmpipe_torus.py``) renders the same kind of frame —
 the 40,000-triangle torus, sphere-cap map, 4 distant lights, per-pixel in
 float on the CPU — through moderngl/EGL. Both are timed in the same run,
 the peer before and after the model, and the result is reported as a ratio
-(machines here are noisy: never compare against a number written down).
+to the mean of the two peer runs and to the faster one (machines here are
+noisy: never compare against a number written down).
 Without moderngl or EGL the peer is skipped with a message and only the
 model's times are reported.
 """
@@ -98,9 +99,11 @@ def main(argv=None) -> int:
     if before is None:
         report["peer"] = {"skipped": note}
     else:
-        peer_ms = statistics.mean([before, after]) if after is not None else before
-        report["peer"] = {"frame_ms": peer_ms, "runs_ms": [before, after], "info": note}
+        runs = [t for t in (before, after) if t is not None]
+        peer_ms = statistics.mean(runs)
+        report["peer"] = {"frame_ms": peer_ms, "runs_ms": runs, "info": note}
         report["ratio"] = model["frame_ms"] / peer_ms
+        report["ratio_to_fastest_peer_run"] = model["frame_ms"] / min(runs)
     if args.json:
         print(json.dumps(report, indent=2))
     else:
@@ -120,9 +123,11 @@ def _print(report):
     if "skipped" in peer:
         print(f"  peer skipped: {peer['skipped']}")
         return
-    print(f"  llvmpipe peer: {peer['frame_ms']:.1f} ms/frame (runs {', '.join(f'{t:.1f}' for t in peer['runs_ms'] if t)})")
+    print(f"  llvmpipe peer: {peer['frame_ms']:.1f} ms/frame (runs before and after: "
+          f"{', '.join(f'{t:.1f}' for t in peer['runs_ms'])})")
     verdict = "within" if report["ratio"] <= report["goal_ratio"] else "outside"
-    print(f"  ratio model/peer: {report['ratio']:.2f}x ({verdict} the {report['goal_ratio']:g}x goal)")
+    print(f"  ratio model/peer: {report['ratio']:.2f}x ({verdict} the {report['goal_ratio']:g}x goal); "
+          f"against the faster peer run {report['ratio_to_fastest_peer_run']:.2f}x")
 
 
 if __name__ == "__main__":

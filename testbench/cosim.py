@@ -31,12 +31,12 @@ MISMATCHES_SHOWN = 10
 
 
 def make_engine(name: str, cfg: EngineConfig):
-    """An engine object with ``run(stream, stalls) -> EngineResult``."""
+    """An engine object with ``run(stream, stall_seed, stall_prob, *, stalls) -> EngineResult``."""
     if name == "verilator":
         from .verilator.engine import VerilatorEngine
         return VerilatorEngine(cfg)
     if name == "pysim":
-        from .pysim_driver import PysimEngine
+        from .pysim import PysimEngine
         return PysimEngine(cfg)
     raise ValueError(f"engine must be one of {', '.join(ENGINES)}, not {name!r}")
 
@@ -123,7 +123,7 @@ def _mismatch(stream, i, expected, got) -> dict:
 def _run(engine, stream, stalls):
     stats: dict = {}
     expected = fragment_stage_fixed(stream, stats)
-    result = engine.run(stream, stalls or StallPattern())
+    result = engine.run(stream, stalls=stalls or StallPattern())
     return expected, result, measure_coverage(stream, stats, result)
 
 

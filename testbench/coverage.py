@@ -8,7 +8,8 @@ The bins of one configuration (units and modes it lacks have no bins):
 - one bin per saturation or clamp event of the fragment stage
   (``gbump.model.fragment.STAT_NAMES``): B·L < 0 and B·L > 1, B·H < 0, the
   power address past the last entry, k above 1.0, the lit colour and the
-  final colour above the colour maximum;
+  final colour above the colour maximum (the last only in the paper's order
+  with a specular unit: nothing else is added after the texture multiply);
 - ``skipped_unperturbed`` (with ``skip_unperturbed``);
 - ``power_table_reloads`` and ``palette_reloads``: loads between triangles,
   after the first load of a run;
@@ -33,10 +34,16 @@ from .protocol import EngineResult
 
 __all__ = ["coverage_bins", "measure_coverage", "merge", "missing"]
 
+# Each arithmetic event and whether a configuration can have it at all: only the
+# paper's order with a specular unit adds anything after the texture multiply.
 _ARITHMETIC = {
-    "diffuse_clamp_zero": "diffuse_unit", "diffuse_clamp_one": "diffuse_unit",
-    "specular_clamp_zero": "specular_unit", "power_addr_clamp": "specular_unit",
-    "k_saturate": None, "diffuse_saturate": None, "final_saturate": None,
+    "diffuse_clamp_zero": lambda cfg: cfg.diffuse_unit,
+    "diffuse_clamp_one": lambda cfg: cfg.diffuse_unit,
+    "specular_clamp_zero": lambda cfg: cfg.specular_unit,
+    "power_addr_clamp": lambda cfg: cfg.specular_unit,
+    "k_saturate": lambda cfg: True,
+    "diffuse_saturate": lambda cfg: True,
+    "final_saturate": lambda cfg: cfg.specular_unit and cfg.pipeline_order == "diffuse-texture-specular",
 }
 
 
@@ -44,7 +51,7 @@ def coverage_bins(cfg: EngineConfig) -> list[str]:
     """Every bin name of ``cfg``, in report order."""
     bins = [f"lights_used_{k}" for k in range(cfg.n_lights + 1)]
     bins += [f"slot_{i}_enabled" for i in range(cfg.n_lights)]
-    bins += [name for name, unit in _ARITHMETIC.items() if unit is None or getattr(cfg, unit)]
+    bins += [name for name, possible in _ARITHMETIC.items() if possible(cfg)]
     if cfg.skip_unperturbed:
         bins.append("skipped_unperturbed")
     if cfg.specular_unit:

@@ -11,7 +11,7 @@ A sweep is a TOML file::
     normal_bits = [6, 8, 10]
     specular_unit = [true, false]
 
-``paper`` is the built-in sweep of the paper's range of engines.
+``paper`` and ``accuracy`` are built in (:data:`BUILT_IN`).
 :func:`write_outputs` writes a CSV, a markdown table and a PNG plot of gate
 equivalents against every swept field.
 """
@@ -31,7 +31,7 @@ from gbump.model.errors import ConfigError
 
 from .gates import GLUE, PAPER_RANGE, UNIT_LABELS, gate_report
 
-__all__ = ["SweepSpec", "PAPER_SWEEP", "load_sweep", "parse_sweep", "run_sweep", "rows", "markdown_table",
+__all__ = ["SweepSpec", "PAPER_SWEEP", "ACCURACY_SWEEP", "BUILT_IN", "load_sweep", "parse_sweep", "run_sweep", "rows", "markdown_table",
            "write_outputs"]
 
 MODES = ("each", "grid")
@@ -79,10 +79,28 @@ PAPER_SWEEP = SweepSpec(
     })
 
 
+# The paper's range "depends on the accuracy of B, H, n and colour": every width
+# around a narrow one-light engine.
+ACCURACY_SWEEP = SweepSpec(
+    name="accuracy", mode="each",
+    base={"n_lights": 1, "normal_bits": 8, "vector_bits": 8, "color_bits": 8, "intensity_frac_bits": 8,
+          "k_bits": 8, "power_data_bits": 8, "power_addr_bits": 6},
+    values={
+        "n_lights": [1, 4],
+        "normal_bits": [6, 8, 10],
+        "vector_bits": [8, 12, 16],
+        "color_bits": [6, 8, 10],
+        "intensity_frac_bits": [8, 10, 12],
+        "specular_unit": [True, False],
+    })
+
+BUILT_IN = {"paper": PAPER_SWEEP, "accuracy": ACCURACY_SWEEP}
+
+
 def load_sweep(spec: str) -> SweepSpec:
-    """``paper``, or the path of a sweep TOML file."""
-    if spec == "paper":
-        return PAPER_SWEEP
+    """A built-in sweep's name (:data:`BUILT_IN`), or the path of a sweep TOML file."""
+    if spec in BUILT_IN:
+        return BUILT_IN[spec]
     path = Path(spec)
     try:
         text = path.read_text()

@@ -5,8 +5,9 @@ Verilog) drives the RTL top's ports cycle by cycle with the same *drive plan*
 and the same :class:`~gbump.testbench.stalls.StallPattern`, so both report the
 same colours and the same cycle counts. The plan says which bump-state record
 goes with which fragment and where the driver reloads the power table or the
-palette; the per-cycle rules are those of :func:`drive_cycle_rules` below and
-of its C++ twin in ``testbench/verilator/harness.cpp``.
+palette. The per-cycle rules below are implemented twice, decision for
+decision: in the pysim driver (``testbench/pysim.py``) and in the C++
+harness (``testbench/verilator/harness.cpp``).
 
 The rules, per clock cycle ``c`` (``docs/verification.md`` has the long form):
 
@@ -19,7 +20,8 @@ The rules, per clock cycle ``c`` (``docs/verification.md`` has the long form):
 3. Otherwise, if no fragment is offered, offer the next one unless the input
    stall pattern withholds ``valid`` in cycle ``c`` (``input_stall_cycles``).
    Once offered, ``valid`` stays high until the transfer (the stream rule).
-   The triangle's ``state`` record is offered beside its first fragment.
+   A triangle's ``state`` record is offered from the cycle its first
+   fragment is offered until the RTL takes it.
 4. ``color.ready`` is high unless the output stall pattern withholds it
    (``output_stall_cycles`` counts the cycles a colour waited for it).
 

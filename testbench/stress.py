@@ -6,7 +6,8 @@ final colours past the maximum), k codes above 1.0, bump normals and
 vectors longer than one at their largest codes (B·L and B·H above 1.0,
 the power address past the last entry), several shininess values (power
 table reloads) and, in palette mode, two palettes chosen per triangle
-(palette reloads).
+(palette reloads). The first ``2**n_lights`` triangles take every enable
+pattern once.
 """
 
 from __future__ import annotations
@@ -27,6 +28,9 @@ def stress_stream(cfg: EngineConfig, fragments: int = 2000, triangles: int = 40,
     stream, _ = random_stream(cfg, fragments, triangles, seed=seed, shininess=(0.0, 1.0, 8.0, 64.0),
                               color_max=1.0, unperturbed_fraction=0.15)
     tri, frag = stream.triangles, stream.fragments
+    # Every enable pattern at least once (when there are triangles enough), the rest at random.
+    patterns = min(len(tri), 1 << cfg.n_lights)
+    tri["enable"][:patterns] = rng.permutation(1 << cfg.n_lights)[:patterns]
     # k anywhere in its code range: above 2**(k_bits-1) it saturates to 1.0.
     tri["k"] = rng.integers(0, 1 << cfg.k_bits, tri["k"].shape)
     # A quarter of the triangles get vectors of length sqrt(3) at the largest code.

@@ -16,16 +16,26 @@ __all__ = ["comb_eval", "code_stream", "simulate", "send", "receive", "pack_fiel
 SMALL = EngineConfig(power_addr_bits=4, palette_index_bits=4)
 
 
-def simulate(module, *testbenches, deadline=None):
-    """Run async testbenches on ``module`` with a clock on the sync domain."""
+def simulate(module, *testbenches, deadline: int = 20_000):
+    """Run async testbenches on ``module`` with a clock on the sync domain.
+
+    A design that deadlocks fails the test after ``deadline`` cycles instead of hanging it.
+    """
     sim = Simulator(module)
     sim.add_clock(1e-8)
+    done = []
+
+    def finishing(tb):
+        async def wrapped(ctx):
+            await tb(ctx)
+            done.append(tb)
+        return wrapped
+
     for tb in testbenches:
-        sim.add_testbench(tb)
-    if deadline is None:
-        sim.run()
-    else:
-        sim.run_until(deadline * 1e-8)
+        sim.add_testbench(finishing(tb))
+    sim.run_until(deadline * 1e-8)
+    unfinished = [tb.__name__ for tb in testbenches if tb not in done]
+    assert not unfinished, f"testbenches {unfinished} still waiting after {deadline} cycles"
 
 
 def comb_eval(build, inputs: dict, vectors: dict, lanes: int = 32) -> dict:

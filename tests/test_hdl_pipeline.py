@@ -13,7 +13,7 @@ from gbump.testbench import pysim
 from gbump.testbench.stalls import StallPattern
 from gbump.testbench.stimulus import random_float_stream, random_stream
 
-from hdl_testing import SMALL, code_stream, receive, send, simulate
+from hdl_testing import SMALL, code_stream, send, simulate
 
 CONFIGS = {
     "small-palette": SMALL,
@@ -64,8 +64,9 @@ def test_saturation_corners_are_reached():
     check(stream, stall_seed=1, stall_prob=0.2)
 
 
-def test_every_enable_pattern_costs_one_cycle_per_enabled_light():
-    cfg = SMALL.replace(normal_source="direct")
+@pytest.mark.parametrize("source", ["direct", "palette"])
+def test_every_enable_pattern_costs_one_cycle_per_enabled_light(source):
+    cfg = SMALL.replace(normal_source=source)
     patterns = np.arange(16)
     per_triangle = 4
     stream = code_stream(cfg, seed=24, triangles=16, per_triangle=per_triangle, enables=patterns, tables=1)
@@ -74,8 +75,10 @@ def test_every_enable_pattern_costs_one_cycle_per_enabled_light():
     busy = int(np.sum(np.maximum(lights, 1)) * per_triangle)
     counters = result.counters
     assert np.bincount(np.repeat(lights, per_triangle), minlength=5).tolist() == [4, 16, 24, 16, 4]
-    # One power-table load (no wait: the pipeline is idle), then one op per cycle, then the latency.
-    assert counters["load_cycles"] == cfg.power_entries and counters["load_wait_cycles"] == 0
+    # One load of both tables side by side (no wait: the pipeline is idle), then one op
+    # per cycle without a bubble between fragments or triangles, then the latency.
+    assert counters["load_cycles"] == cfg.power_entries == cfg.palette_entries
+    assert counters["load_wait_cycles"] == 0
     assert result.cycles == cfg.power_entries + busy + fragment_latency(cfg)
 
 
@@ -172,7 +175,14 @@ def test_idle_waits_for_every_colour_and_a_late_state_holds_its_fragment():
         for cycle in range(100):
             await ctx.tick()
             assert ctx.get(dut.idle) == (cycle < 30), cycle
-        out["colors"] = await receive(ctx, dut.color, len(payloads.frag))
+        out["colors"] = []
+        ctx.set(dut.color.ready, 1)
+        while len(out["colors"]) < len(payloads.frag):
+            _, _, valid, payload, idle = await ctx.tick().sample(
+                dut.color.valid, dut.color.payload.as_value(), dut.idle)
+            assert not idle, "idle while a colour is still to be taken"
+            if valid:
+                out["colors"].append(payload)
         assert ctx.get(dut.idle)
 
     simulate(dut, states_in, frags_in, colours_out)

@@ -209,3 +209,17 @@ height = 3
     # Vertex snapping (1/256 pixel) moves the rectangle by about 1e-4 in uv; a
     # screen-linear interpolation would be off by about 1e-2 here.
     assert np.abs(frame.uv - uv).max() < 4e-4
+
+
+def test_batches_do_not_change_the_stream(monkeypatch):
+    import gbump.model.raster as raster
+    from gbump.model.render import render_scene
+    from gbump.model.scene import load_scene
+
+    cfg = EngineConfig(normal_source="direct")
+    scene = load_scene("teapot-mexican-hat")   # overlaps itself: later batches meet earlier depths
+    whole = render_scene(scene, cfg, "fixed", (64, 48))
+    monkeypatch.setattr(raster, "_BATCH_AREA", 97)
+    split = render_scene(scene, cfg, "fixed", (64, 48))
+    assert np.array_equal(whole.stream.fragments, split.stream.fragments)
+    assert np.array_equal(whole.image, split.image)

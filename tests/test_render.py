@@ -39,8 +39,8 @@ def test_fixed_within_documented_bound_of_float(name, config):
     error = np.abs(fixed.image.astype(np.float64) - floats.image * cfg.color_max)
     bound = frame_error_bound(cfg, scene, frame.stats["dda_max_steps"])
     assert error.max() <= bound
-    assert error.max() > 0.5 * 0  # frames are compared, and they are not trivially empty:
-    assert frame.stats["fragments"] > 500
+    # The two renderings really differ (quantization shows), and the frame is not empty.
+    assert error.max() > 0 and frame.stats["fragments"] > 500
 
 
 def test_stream_rebuilds_the_image():
@@ -165,3 +165,14 @@ def test_cli_writes_exr_and_error_image(tmp_path):
     assert "PSNR" in done.stdout
     assert read_image(tmp_path / "f.exr").shape == (36, 48, 3)
     assert read_image(tmp_path / "e.png").max() > 0
+
+
+def test_two_halves_give_one_result(monkeypatch):
+    import gbump.model.render as render
+
+    frame = build_frame(load_scene("torus-spheres"), EngineConfig(), SIZE)
+    whole = render_frame(frame, "fixed")
+    monkeypatch.setattr(render, "_PARALLEL_FRAGMENTS", 100)
+    split = render_frame(frame, "fixed")
+    assert np.array_equal(whole.image, split.image)
+    assert whole.stats["stage"] == split.stats["stage"] and split.stats["stage"]["fragments"] > 100

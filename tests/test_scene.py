@@ -49,6 +49,9 @@ def test_builtin_scenes_load_and_prepare(name):
     (MINIMAL.replace('mesh = "sphere"', 'mesh = "sphere"\nradius = "big"'), "object[0].radius"),
     (MINIMAL.replace('mesh = "sphere"', 'mesh = "sphere"\nradius = nan'), "object[0].radius"),
     (MINIMAL.replace('mesh = "sphere"', 'mesh = "sphere"\nsegments = [8]'), "object[0].segments"),
+    (MINIMAL.replace('mesh = "sphere"', 'mesh = "sphere"\nsegments = [2, 8]'), "object[0].segments"),
+    (MINIMAL.replace('mesh = "sphere"', 'mesh = "sphere"\nscale = 1e300'), "object[0].scale"),
+    (MINIMAL.replace('mesh = "sphere"', 'mesh = "sphere"\nscale = 1e5\nradius = 1e5'), "object[0]"),
     (MINIMAL.replace('mesh = "sphere"', 'mesh = "cube"'), "object[0].mesh"),
     (MINIMAL.replace('mesh = "sphere"', 'mesh = "sphere"\ncolour = 1'), "object[0].colour"),
     (MINIMAL.replace('direction = [0, -1, 1]', 'direction = [0, 0, 0]'), "light[0].direction"),
@@ -215,3 +218,13 @@ def test_parse_scene_defaults():
     scene = parse_scene(MINIMAL)
     assert scene.camera.projection == "perspective" and scene.objects[0].cull
     assert scene.objects[0].bump.pattern == "flat" and scene.ambient == (0.2, 0.2, 0.2)
+
+
+def test_the_documented_example_loads():
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "scenes.md").read_text()
+    example = doc.split("```toml", 1)[1].split("```", 1)[0]
+    scene = parse_scene(example, "docs/scenes.md")
+    assert scene.name == "two-lights" and len(scene.bump_lights) == 1 and len(scene.gouraud_lights) == 1
+    prepare_scene(scene, EngineConfig())

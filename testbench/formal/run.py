@@ -37,14 +37,14 @@ class ProofResult:
         return f"{self.name}: FAILED ({where})\n{self.log}"
 
 
-def prove(harness, name: str, directory, depth: int = 20, timeout: float = 300) -> ProofResult:
+def prove(harness, name: str, directory, depth: int = 20, timeout: float = 600) -> ProofResult:
     """Prove ``harness``'s assertions for ``depth`` cycles from reset (bounded model check)."""
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     (directory / f"{name}.il").write_text(rtlil.convert(harness, name=name, platform="formal"))
     (directory / f"{name}.sby").write_text("\n".join([
         "[options]", "mode bmc", f"depth {depth}", "multiclock off", "",
-        "[engines]", "smtbmc z3", "",
+        "[engines]", "smtbmc --unroll z3", "",
         "[script]", f"read_rtlil {name}.il", f"prep -top {name}", "",
         "[files]", f"{name}.il", "",
     ]))

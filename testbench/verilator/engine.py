@@ -17,12 +17,13 @@ from gbump.model.records import FragmentStream
 
 from ..packing import pack_stream
 from ..protocol import COUNTERS, WATCHDOG_CYCLES, EngineError, EngineResult, plan_stream
-from ..stalls import StallPattern
+from ..stalls import INPUT_LANE, OUTPUT_LANE, StallPattern
 from .build import Build, build
 
 __all__ = ["VerilatorEngine", "run"]
 
 _U32, _U8, _I64 = (ctypes.POINTER(t) for t in (ctypes.c_uint32, ctypes.c_uint8, ctypes.c_int64))
+_MASK = (1 << 64) - 1
 
 _STATUS = {
     1: "deadlock: no port moved for {watchdog} cycles",
@@ -67,6 +68,7 @@ class VerilatorEngine:
         self._lib = ctypes.CDLL(str(self.build.library))
         self._lib.gbump_run.argtypes = [ctypes.POINTER(_Run)]
         self._lib.gbump_run.restype = ctypes.c_int
+        self._lib.gbump_stalls.restype = None
         self._check_layout()
 
     def _check_layout(self):
@@ -79,25 +81,44 @@ class VerilatorEngine:
             raise EngineError(f"{self.build.library}: built for word counts {list(layout[:3])}, "
                               f"the port map needs {expected}")
 
-    def run(self, stream: FragmentStream, stalls: StallPattern | None = None) -> EngineResult:
-        """The RTL's colours of every fragment of ``stream``, with the cycles and counters."""
+    def stall_decisions(self, stalls: StallPattern, cycles: int) -> tuple[np.ndarray, np.ndarray]:
+        """The harness's own input and output stall decisions for cycles 0..cycles-1."""
+        out = []
+        for lane, threshold in ((INPUT_LANE, stalls.input_threshold), (OUTPUT_LANE, stalls.output_threshold)):
+            decisions = np.zeros(cycles, dtype=np.uint8)
+            self._lib.gbump_stalls(ctypes.c_uint64(stalls.seed & _MASK), ctypes.c_uint64(lane),
+                                   ctypes.c_uint64(threshold), ctypes.c_uint64(cycles), _pointer(decisions, _U8))
+            out.append(decisions.astype(bool))
+        return out[0], out[1]
+
+    def run(self, stream: FragmentStream, stall_seed: int | None = None, stall_prob: float = 0.0,
+            *, stalls: StallPattern | None = None) -> EngineResult:
+        """The RTL's colours of every fragment of ``stream``, with the cycles and counters.
+
+        The stall arguments are those of :meth:`gbump.testbench.pysim.PysimEngine.run`:
+        ``stall_prob`` on both sides from seed ``stall_seed``, or ``stalls`` explicitly.
+        """
         start = time.perf_counter()
-        stalls = stalls or StallPattern()
+        if stalls is None:
+            stalls = StallPattern(stall_seed or 0, stall_prob, stall_prob)
+        if stream.cfg != self.cfg:
+            raise ValueError("the stream's configuration is not the engine's")
         plan = plan_stream(stream)
         packed = pack_stream(stream, plan, self.ports)
         n = len(stream.fragments)
         colors = np.zeros((n, self.ports.stream("color", "payload").words), dtype=np.uint32)
-        keep = [packed.frag, packed.first, packed.state, plan.load_at, plan.load_power,
-                plan.load_palette, packed.power, packed.palette, colors]
-        frag, first, state, at, power, palette, power_words, palette_words, _ = (
-            np.ascontiguousarray(a) for a in keep)
-        at, power, palette = (np.ascontiguousarray(a, dtype=np.int64) for a in (at, power, palette))
+        # Contiguous copies that stay referenced until the call returns.
+        frag, state, power_words, palette_words = (
+            np.ascontiguousarray(a, dtype=np.uint32) for a in (packed.frag, packed.state, packed.power, packed.palette))
+        first = np.ascontiguousarray(packed.first, dtype=np.uint8)
+        at, power, palette = (np.ascontiguousarray(a, dtype=np.int64)
+                              for a in (plan.load_at, plan.load_power, plan.load_palette))
         run = _Run(
             n_frags=n, n_states=len(state), n_loads=len(at),
             frag_words=_pointer(frag, _U32), first=_pointer(first, _U8), state_words=_pointer(state, _U32),
             load_at=_pointer(at, _I64), load_power=_pointer(power, _I64), load_palette=_pointer(palette, _I64),
             power_words=_pointer(power_words, _U32), palette_words=_pointer(palette_words, _U32),
-            stall_seed=stalls.seed & ((1 << 64) - 1), input_threshold=stalls.input_threshold,
+            stall_seed=stalls.seed & _MASK, input_threshold=stalls.input_threshold,
             output_threshold=stalls.output_threshold, watchdog=WATCHDOG_CYCLES,
             color_words=_pointer(colors, _U32),
         )
@@ -113,9 +134,10 @@ class VerilatorEngine:
 _ENGINES: dict = {}
 
 
-def run(stream: FragmentStream, stalls: StallPattern | None = None) -> EngineResult:
-    """Run ``stream`` on the (cached) Verilator engine of its configuration."""
+def run(stream: FragmentStream, stall_seed: int | None = None, stall_prob: float = 0.0,
+        *, stalls: StallPattern | None = None) -> EngineResult:
+    """Run ``stream`` on the Verilator engine of its configuration (built once per process)."""
     engine = _ENGINES.get(stream.cfg)
     if engine is None:
         engine = _ENGINES[stream.cfg] = VerilatorEngine(stream.cfg)
-    return engine.run(stream, stalls)
+    return engine.run(stream, stall_seed, stall_prob, stalls=stalls)

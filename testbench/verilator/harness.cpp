@@ -3,7 +3,7 @@
 // per-cycle loop.
 //
 // The per-cycle rules are those of gbump.testbench.protocol (its module
-// docstring) and of the pysim driver, gbump.testbench.pysim_driver: both
+// docstring) and of the pysim engine's driver, gbump.testbench.pysim: both
 // engines must see the same stalls and report the same cycle counts, so
 // every decision here is made in the same order as there.
 //
@@ -84,6 +84,11 @@ void gbump_layout(uint64_t* out) {
     out[0] = STATE_WORDS; out[1] = FRAG_WORDS; out[2] = COLOR_WORDS;
     out[3] = POWER_ENTRIES; out[4] = POWER_WORDS; out[5] = PALETTE_ENTRIES; out[6] = PALETTE_WORDS;
     out[7] = N_COUNTERS;
+}
+
+// The stall decisions of cycles 0..n-1 on one lane, so that Python can check them.
+void gbump_stalls(uint64_t seed, uint64_t lane, uint64_t threshold, uint64_t n, uint8_t* out) {
+    for (uint64_t c = 0; c < n; ++c) out[c] = stalled(seed, lane, c, threshold);
 }
 
 int gbump_run(GbumpRun* r) {

@@ -1,0 +1,73 @@
+"""What every surveyed engine is: a name, a documented cost and a shading function."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from ..fragment import combine_float
+from .attributes import FragmentAttributes
+from .ops import Ops
+
+__all__ = ["Engine", "OTHER_LIGHTS", "engine_colors", "slopes"]
+
+# How an engine lights the lights that do not react to the bump map: per pixel with the
+# interpolated normal (it has a world-space normal per pixel), or by the Gouraud colour.
+OTHER_LIGHTS = ("pixel", "gouraud")
+
+
+@dataclass(frozen=True)
+class Engine:
+    """One surveyed bump engine (paper, section 3).
+
+    Attributes
+    ----------
+    name : str
+        The ``--engine`` name.
+    title : str
+        Who built it, as the paper cites it.
+    method : str
+        One line: how the perturbed normal and the light vectors are formed.
+    other_lights : str
+        ``"pixel"`` or ``"gouraud"`` (see ``OTHER_LIGHTS``).
+    state : str
+        The work done outside the fragment loop (per vertex, triangle or frame).
+    ops : Ops
+        The documented per-fragment cost.
+    shade : callable
+        ``shade(attrs) -> (acc_d, acc_s)``: the bump lights' diffuse and specular
+        sums (each (N, 3)) for a :class:`FragmentAttributes`.
+    """
+
+    name: str
+    title: str
+    method: str
+    other_lights: str
+    state: str
+    ops: Ops
+    shade: Callable
+
+    def __post_init__(self):
+        if self.other_lights not in OTHER_LIGHTS:
+            raise ValueError(f"Engine.other_lights must be one of {OTHER_LIGHTS}, not {self.other_lights!r}")
+
+
+def engine_colors(engine: Engine, attrs: FragmentAttributes) -> np.ndarray:
+    """Float colours (N, 3) of the frame's fragments: the bump lights blended as the paper blends them."""
+    cfg = attrs.cfg
+    acc_d, acc_s = engine.shade(attrs)
+    if not cfg.diffuse_unit:
+        acc_d = np.zeros_like(acc_d)
+    if not cfg.specular_unit:
+        acc_s = np.zeros_like(acc_s)
+    base = attrs.pixel_lighting if engine.other_lights == "pixel" else attrs.gouraud
+    return combine_float(cfg, base, attrs.texel, acc_d, acc_s)
+
+
+def slopes(bump):
+    """The height field's slopes ``(h_u, h_v)`` (each (N,)) of tangent-space normals
+    ``(−h_u, −h_v, 1)/|…|`` (Equation 2); a normal's z is positive."""
+    z = np.maximum(bump[:, 2], 1e-6)
+    return -bump[:, 0] / z, -bump[:, 1] / z

@@ -1,0 +1,64 @@
+"""TexRam (Tübingen): an orthonormal frame per pixel from the normal and a main direction.
+
+Per fragment the interpolated normal ``N`` and an interpolated *main
+direction* ``m`` (here the surface's v direction ``Pv`` at the vertices)
+make the frame
+
+    e1 = (m × N)/|m × N|,   e2 = N × e1,   N' = b_x·e1 + b_y·e2 + b_z·N
+
+for the bump map's unit normal ``b``: with ``m`` along ``Pv``, ``e1`` runs
+along u and ``e2`` along v. The frame is orthonormal, so ``N'`` needs no
+normalization; the price is two unit vectors per pixel (extra hardware),
+the gain fewer discontinuities at triangle edges than a per-triangle frame.
+L and H are per pixel.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .attributes import unit_or, world_lighting
+from .base import Engine
+from .ops import BLEND, CROSS, DOT, HALF_VECTOR, LOOKUP, NORMALIZE, POWER, TEXTURE, VIEW_VECTOR, OpCount, Ops, interpolated
+
+
+def shade(attrs):
+    n = attrs.normal
+    t, _, _ = attrs.face_frame
+    m = attrs.interpolate(attrs.vertex_derivatives[1])
+    e1 = unit_or(np.cross(m, n), t)
+    e2 = np.cross(n, e1)
+    b = attrs.bump
+    perturbed = b[:, :1] * e1 + b[:, 1:2] * e2 + b[:, 2:] * n
+    return world_lighting(attrs, perturbed)
+
+
+OPS = Ops(
+    fragment_terms=(
+        ("interpolate N, m", interpolated(6)),
+        ("normalize N", NORMALIZE),
+        ("m × N", CROSS),
+        ("normalize e1", NORMALIZE),
+        ("e2 = N × e1", CROSS),
+        ("read b", LOOKUP),
+        ("b_x e1 + b_y e2 + b_z N", OpCount(mul=9)),
+        ("view vector", VIEW_VECTOR),
+        ("texture", TEXTURE),
+    ),
+    light_terms=(
+        ("H = (L + V)/|L + V|", HALF_VECTOR),
+        ("N'·L, N'·H", DOT * 2),
+        ("power", POWER),
+        ("blend", BLEND),
+    ),
+)
+
+ENGINE = Engine(
+    name="texram",
+    title="TexRam (Tübingen)",
+    method="frame e1 = m × N/|m × N|, e2 = N × e1 per pixel from interpolated N and main direction m; L, H per pixel",
+    other_lights="pixel",
+    state="per vertex: N, m",
+    ops=OPS,
+    shade=shade,
+)

@@ -1,0 +1,67 @@
+"""``gbump cosim``: exit 0 only on equal frames; a mismatch is reported and imaged."""
+
+import json
+
+import numpy as np
+
+from cosim_testing import verilator
+from gbump.__main__ import main
+from gbump.testbench import cosim
+
+
+def test_the_default_scene_co_verifies(capsys):
+    verilator("default")
+    assert main(["cosim", "torus-spheres", "--size", "64x48", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["equal"] and doc["mismatch_count"] == 0 and doc["engine"] == "verilator"
+    assert doc["fragments"] > 100
+    assert doc["cycles_per_fragment"] == doc["cycles"] / doc["fragments"]
+    assert set(doc["seconds"]) == {"render", "engine", "build"}
+    assert doc["coverage"]["lights_used_2"] == doc["fragments"]
+    assert doc["counters"]["input_stall_cycles"] > 0
+
+
+class _Corrupting:
+    """An engine whose RTL gets one colour channel wrong in every 50th fragment."""
+
+    def __init__(self, engine):
+        self.engine, self.name = engine, engine.name
+
+    def run(self, stream, *args, **kwargs):
+        result = self.engine.run(stream, *args, **kwargs)
+        result.colors[::50, 1] ^= 1
+        return result
+
+
+def test_a_mismatch_exits_1_with_the_first_mismatches_and_images(tmp_path, capsys, monkeypatch):
+    real = verilator("default")
+    monkeypatch.setattr(cosim, "make_engine", lambda name, cfg: _Corrupting(real))
+    out = tmp_path / "cosim"
+    assert main(["cosim", "torus-spheres", "--size", "64x48", "-o", str(out)]) == 1
+    text = capsys.readouterr().out
+    assert "pixels differ" in text
+    lines = [line for line in text.splitlines() if line.strip().startswith("pixel")]
+    assert len(lines) == cosim.MISMATCHES_SHOWN
+    assert "expected" in lines[0] and "got" in lines[0] and "triangle" in lines[0] and "gouraud" in lines[0]
+    assert {p.name for p in out.iterdir()} == {"model.png", "rtl.png", "diff.png"}
+
+
+def test_json_mismatches_name_pixel_triangle_inputs_expected_and_got(tmp_path, capsys, monkeypatch):
+    real = verilator("default")
+    monkeypatch.setattr(cosim, "make_engine", lambda name, cfg: _Corrupting(real))
+    assert main(["cosim", "torus-spheres", "--size", "64x48", "--json", "-o", str(tmp_path)]) == 1
+    doc = json.loads(capsys.readouterr().out)
+    assert not doc["equal"] and doc["mismatch_count"] > 0
+    first = doc["mismatches"][0]
+    assert set(first) == {"pixel", "fragment", "triangle", "inputs", "expected", "got"}
+    assert abs(np.array(first["expected"]) - np.array(first["got"])).sum() == 1
+    assert "normal" in first["inputs"] and "index" in first["inputs"]
+
+
+def test_bad_input_exits_2(capsys, tmp_path):
+    assert main(["cosim", "no-such-scene", "--size", "32x32"]) == 2
+    assert "unknown scene 'no-such-scene'" in capsys.readouterr().err
+    bad = tmp_path / "bad.toml"
+    bad.write_text("n_lights = 99\n")
+    assert main(["cosim", "torus-spheres", "--config", str(bad)]) == 2
+    assert "n_lights" in capsys.readouterr().err
