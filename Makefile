@@ -15,9 +15,14 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
+# The default scene (torus-spheres, the paper's Figure 4) in the three renderings,
+# each compared with another, then co-verified on the compiled RTL.
 demo: $(STAMP)
 	$(BIN)/gbump config --bounds
-	$(BIN)/gbump cosim torus-spheres --engine verilator --size 320x240 -o $(OUT)/cosim
+	$(BIN)/gbump render torus-spheres --mode fixed -o $(OUT)/torus-spheres-fixed.png --compare float
+	$(BIN)/gbump render torus-spheres --mode float -o $(OUT)/torus-spheres-float.png --compare ideal
+	$(BIN)/gbump render torus-spheres --mode ideal -o $(OUT)/torus-spheres-ideal.png --compare fixed
+	$(BIN)/gbump cosim torus-spheres --engine verilator -o $(OUT)/cosim
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 --dist loadgroup -q
