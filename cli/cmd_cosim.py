@@ -20,7 +20,8 @@ def add_arguments(parser):
     parser.add_argument("--size", type=parse_size, default=(320, 240), metavar="WxH",
                         help="frame size (default 320x240)")
     add_config_option(parser)
-    parser.add_argument("--seed", type=int, default=1, help="seed of the valid/ready stall patterns (default 1)")
+    parser.add_argument("--seed", type=int, default=1, metavar="N",
+                        help="seed of the valid/ready stall patterns (default 1)")
     parser.add_argument("--stall", type=_probability, default=0.1, metavar="P",
                         help="stall probability per cycle on input and on output (default 0.1; 0 for none)")
     parser.add_argument("--json", action="store_true", help="print the report as JSON")

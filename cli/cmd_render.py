@@ -6,6 +6,7 @@ import json
 import math
 import time
 
+from gbump.model.engines import ENGINE_NAMES, GOURAUD, render_engine
 from gbump.model.errors import GbumpError
 
 from .common import Progress, add_config_option, config_from_args, parse_size
@@ -19,6 +20,9 @@ MODES = ("fixed", "float", "ideal")
 def add_arguments(parser):
     parser.add_argument("scene", metavar="SCENE", help="a built-in scene name or a scene file (TOML)")
     parser.add_argument("--mode", choices=MODES, default="fixed", help="rendering (default: fixed)")
+    parser.add_argument("--engine", choices=ENGINE_NAMES, default=GOURAUD,
+                        help="bump engine: gouraud (this one, in --mode; the default) or a surveyed one, "
+                             "a float model (docs/engines.md)")
     parser.add_argument("--size", type=parse_size, default=(640, 480), metavar="WxH", help="frame size (default 640x480)")
     add_config_option(parser)
     parser.add_argument("-o", "--out", metavar="OUT", help="write the image (any format OpenImageIO writes: .png, .exr, .tif)")
@@ -47,9 +51,12 @@ def run(args) -> int:
             bar.advance(int(1000 * done / max(total, 1)) - bar.done)
 
         frame = build_frame(prepared, size=args.size, progress=advance)
-    result = render_frame(frame, args.mode)
+    if args.engine == GOURAUD:
+        result = render_frame(frame, args.mode)
+    else:
+        result = render_engine(frame, args.engine)
     report = {
-        "scene": scene.name, "mode": args.mode, "size": list(args.size),
+        "scene": scene.name, "engine": args.engine, "mode": result.mode, "size": list(args.size),
         "fragments": result.stats["fragments"],
         "triangles": {
             **{key: result.stats[key] for key in ("triangles", "drawn", "culled", "clipped_out", "degenerate_uv")},
@@ -58,17 +65,17 @@ def run(args) -> int:
         "seconds": {"assets": round(assets, 6), **{key: round(value, 6) for key, value in result.timings.items()}},
     }
     if args.out:
-        write_image(args.out, result.image, result.color_max if args.mode == "fixed" else None)
+        write_image(args.out, result.image, result.color_max if result.mode == "fixed" else None)
         report["out"] = args.out
     if args.compare:
         other = render_frame(frame, args.compare)
-        a_max = result.color_max if args.mode == "fixed" else None
+        a_max = result.color_max if result.mode == "fixed" else None
         b_max = other.color_max if args.compare == "fixed" else None
         metrics = compare_images(result.image, other.image, a_max, b_max)
         if math.isinf(metrics["psnr_db"]):
             metrics["psnr_db"] = None  # equal images; JSON has no infinity
         report["compare"] = {"mode": args.compare, **metrics}
-        if {args.mode, args.compare} == {"fixed", "float"}:
+        if {result.mode, args.compare} == {"fixed", "float"}:
             bound = frame_error_bound(cfg, scene, result.stats["dda_max_steps"])
             report["compare"]["bound_lsb"] = bound * 255 / cfg.color_max
         if args.error_image:

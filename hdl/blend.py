@@ -7,23 +7,29 @@ from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from . import stages
-from .layouts import color_layout, op_layout, rgb_layout
+from .layouts import VECTOR_OF, color_layout, interpolated_vectors, op_layout, rgb_layout, vector_layout
 from .rtl_config import rtl_config
 
-__all__ = ["BlendingUnit", "LATENCY"]
+__all__ = ["BlendingUnit", "LATENCY", "blend_latency"]
 
-# Register stages from an op's transfer into the unit to its colour on ``color``.
+# Register stages from an op's transfer into the unit to its colour on ``color``,
+# with constant vectors; interpolated ones add the stage in front (blend_latency).
 LATENCY = 6
 
-# Each unit and the vector of the bump state it dots with the normal.
-_VECTOR_OF = {"diffuse": "light", "specular": "half"}
+
+def blend_latency(cfg) -> int:
+    """The unit's register stages for ``cfg``: :data:`LATENCY`, one more when it interpolates."""
+    return LATENCY + bool(interpolated_vectors(cfg))
 
 
 class BlendingUnit(wiring.Component):
     """The diffuse and specular blending units of section 4, sharing one pipeline.
 
-    Each op (one light of one fragment) flows through six register stages:
+    Each op (one light of one fragment) flows through six register stages,
+    seven with interpolated vectors (:func:`blend_latency`):
 
+    0. (interpolated vectors only) each interpolated L or H from its three
+       vertex vectors and the fragment's weights, nine products per vector;
     1. B·L and B·H, exact;
     2. clamp and round to U1.f (diffuse), power-table address (specular; the
        table's read register is this stage's register), k saturated to 1.0;
@@ -75,12 +81,17 @@ class BlendingUnit(wiring.Component):
     def cfg(self):
         return self._cfg
 
+    @property
+    def latency(self) -> int:
+        """Cycles from an op's transfer to its fragment's colour on ``color`` (its last op)."""
+        return blend_latency(self._cfg)
+
     def elaborate(self, platform):
         # Each unit's values carry its name: `diffuse_dot`, `specular_modulated`, ...
         # An absent unit has no fields, so nothing of it is elaborated.
         m = Module()
         cfg = self._cfg
-        units = [unit for unit in _VECTOR_OF if getattr(cfg, f"{unit}_unit")]
+        units = [unit for unit in VECTOR_OF if getattr(cfg, f"{unit}_unit")]
         advance = Signal()
         m.d.comb += [advance.eq(~self.color.valid | self.color.ready), self.ops.ready.eq(advance)]
 
@@ -91,11 +102,14 @@ class BlendingUnit(wiring.Component):
         carried = {"valid": 1, "first": 1, "last": 1, "gouraud": rgb, "texel": rgb,
                    **{f"{unit}_color": rgb for unit in units}}
 
+        registers = []
+
         def register(name, fields, values):
             # A pipeline register: every field loads on `advance`, and only then.
             reg = Signal(data.StructLayout(fields), name=name)
             with m.If(advance):
                 m.d.sync += [reg[key].eq(value) for key, value in values.items()]
+            registers.append(reg)
             return reg
 
         def carry(reg):
@@ -104,10 +118,13 @@ class BlendingUnit(wiring.Component):
         def sum_of(reg, unit, c):
             return reg[f"{unit}_sum"][c] if unit in units else None
 
-        op = self.ops.p
+        op, op_valid = self.ops.p, self.ops.valid
+        if interpolated_vectors(cfg):
+            op = _interpolation_stage(cfg, register, op, op_valid)
+            op_valid = op.valid
         s1 = register("dot", {**carried, "k": cfg.k_bits, **{f"{unit}_dot": dot for unit in units}}, {
-            "valid": self.ops.valid, **{key: op[key] for key in carried if key != "valid"}, "k": op.k,
-            **{f"{unit}_dot": stages.raw_dot(op.normal, op[_VECTOR_OF[unit]]) for unit in units},
+            "valid": op_valid, **{key: op[key] for key in carried if key != "valid"}, "k": op.k,
+            **{f"{unit}_dot": stages.raw_dot(op.normal, op[VECTOR_OF[unit]]) for unit in units},
         })
 
         fd = {"diffuse_intensity": stages.diffuse_intensity(cfg, s1.diffuse_dot)} if "diffuse" in units else {}
@@ -129,6 +146,7 @@ class BlendingUnit(wiring.Component):
         # Stage 4 holds the running sums; its `valid` marks them final (the fragment's last light added).
         s4 = Signal(data.StructLayout({"valid": 1, "gouraud": rgb, "texel": rgb,
                                        **{f"{unit}_sum": sums for unit in units}}), name="sums")
+        registers.append(s4)
         with m.If(advance):
             m.d.sync += [s4.valid.eq(s3.valid & s3.last), s4.gouraud.eq(s3.gouraud), s4.texel.eq(s3.texel)]
             with m.If(s3.valid):
@@ -151,5 +169,21 @@ class BlendingUnit(wiring.Component):
                 colour = stages.final_colour(cfg, s5.lit[c], s5.texel[c], sum_of(s5, "specular", c))
                 m.d.sync += self.color.p[name].eq(colour)
 
-        m.d.comb += self.busy.eq(s1.valid | s2.valid | s3.valid | s4.valid | s5.valid | self.color.valid)
+        m.d.comb += self.busy.eq(Cat(*(reg.valid for reg in registers), self.color.valid).any())
         return m
+
+
+def _interpolation_stage(cfg, register, op, valid):
+    """Stage 0: each interpolated vector from its three vertex vectors and the weights.
+
+    Every other field of the op passes unchanged, so stage 1 sees an op of
+    constant vectors, whichever of them the configuration interpolates.
+    """
+    interpolated = interpolated_vectors(cfg)
+    consumed = {"bary", *(f"{vector}_vertex" for vector in interpolated)}
+    passed = {name: field.shape for name, field in op_layout(cfg) if name not in consumed}
+    vector_shape = vector_layout(cfg.vector_bits)
+    return register("interpolated", {"valid": 1, **passed, **dict.fromkeys(interpolated, vector_shape)}, {
+        "valid": valid, **{name: op[name] for name in passed},
+        **{vector: stages.interpolate_vector(cfg, op[f"{vector}_vertex"], op.bary) for vector in interpolated},
+    })

@@ -15,14 +15,53 @@ from amaranth.lib import data
 from gbump.model.config import EngineConfig
 
 __all__ = [
-    "vector_layout", "rgb_layout", "state_layout", "fragment_layout", "normal_fragment_layout",
-    "op_layout", "color_layout", "Leaf", "leaf_fields",
+    "VECTOR_OF", "vector_layout", "vertex_vectors_layout", "weights_layout", "rgb_layout",
+    "unit_vectors", "interpolated_vectors", "vector_field", "state_layout", "fragment_layout",
+    "normal_fragment_layout", "op_layout", "color_layout", "Leaf", "leaf_fields",
 ]
+
+# Each blending unit and the vector of the bump state it dots with the normal.
+VECTOR_OF = {"diffuse": "light", "specular": "half"}
 
 
 def vector_layout(bits: int) -> data.ArrayLayout:
     """Three signed components x, y, z; 1.0 = 2**(bits-1)."""
     return data.ArrayLayout(signed(bits), 3)
+
+
+def vertex_vectors_layout(bits: int) -> data.ArrayLayout:
+    """One vector at each of the triangle's three vertices: ``[vertex][component]``."""
+    return data.ArrayLayout(vector_layout(bits), 3)
+
+
+def weights_layout(cfg: EngineConfig) -> data.ArrayLayout:
+    """The three barycentric weights, unsigned U1.ifb: a weight of exactly 1.0 must fit."""
+    return data.ArrayLayout(unsigned(cfg.interp_frac_bits + 1), 3)
+
+
+def unit_vectors(cfg: EngineConfig) -> list[str]:
+    """The vectors the configuration's blending units use: ``light`` (diffuse), ``half`` (specular)."""
+    return [vector for unit, vector in VECTOR_OF.items() if getattr(cfg, f"{unit}_unit")]
+
+
+def interpolated_vectors(cfg: EngineConfig) -> list[str]:
+    """The vectors of :func:`unit_vectors` that are interpolated per fragment.
+
+    A vector whose unit is absent is not interpolated: an engine without the
+    diffuse unit carries neither ``light_vertex`` nor, for it, ``bary``.
+    """
+    return [vector for vector in unit_vectors(cfg) if getattr(cfg, f"{vector}_vector") == "interpolated"]
+
+
+def vector_field(cfg: EngineConfig, vector: str) -> str:
+    """The field that carries ``vector`` in the bump state and the ops: ``half`` or ``half_vertex``."""
+    return f"{vector}_vertex" if vector in interpolated_vectors(cfg) else vector
+
+
+def _vector_shape(cfg: EngineConfig, vector: str):
+    if vector in interpolated_vectors(cfg):
+        return vertex_vectors_layout(cfg.vector_bits)
+    return vector_layout(cfg.vector_bits)
 
 
 def rgb_layout(cfg: EngineConfig) -> data.ArrayLayout:
@@ -31,13 +70,15 @@ def rgb_layout(cfg: EngineConfig) -> data.ArrayLayout:
 
 
 def state_layout(cfg: EngineConfig) -> data.StructLayout:
-    """One triangle's bump state: per light slot i its vectors, colours and k; then the enables."""
+    """One triangle's bump state: per light slot i its vectors, colours and k; then the enables.
+
+    An interpolated vector is its three vertex vectors (``half_vertex_i``) in
+    place of the triangle's one (``half_i``).
+    """
     fields = {}
     for i in range(cfg.n_lights):
-        if cfg.diffuse_unit:
-            fields[f"light_{i}"] = vector_layout(cfg.vector_bits)
-        if cfg.specular_unit:
-            fields[f"half_{i}"] = vector_layout(cfg.vector_bits)
+        for vector in unit_vectors(cfg):
+            fields[f"{vector_field(cfg, vector)}_{i}"] = _vector_shape(cfg, vector)
         if cfg.diffuse_unit:
             fields[f"diffuse_color_{i}"] = rgb_layout(cfg)
         if cfg.specular_unit:
@@ -53,6 +94,8 @@ def _fragment_fields(cfg: EngineConfig, normal_source: str) -> dict:
         fields["index"] = unsigned(cfg.palette_index_bits)
     else:
         fields["normal"] = vector_layout(cfg.normal_bits)
+    if interpolated_vectors(cfg):
+        fields["bary"] = weights_layout(cfg)
     fields["first"] = unsigned(1)
     return fields
 
@@ -72,7 +115,8 @@ def op_layout(cfg: EngineConfig) -> data.StructLayout:
 
     ``first``/``last`` bracket the light cycles of one fragment. A fragment
     without an enabled light is one cycle with ``k = 0``, which makes every
-    term zero.
+    term zero. An interpolated vector travels as its three vertex vectors,
+    with the fragment's ``bary``; the blending unit interpolates it.
     """
     fields = {
         "first": unsigned(1),
@@ -82,12 +126,12 @@ def op_layout(cfg: EngineConfig) -> data.StructLayout:
         "gouraud": rgb_layout(cfg),
         "texel": rgb_layout(cfg),
     }
-    if cfg.diffuse_unit:
-        fields["light"] = vector_layout(cfg.vector_bits)
-        fields["diffuse_color"] = rgb_layout(cfg)
-    if cfg.specular_unit:
-        fields["half"] = vector_layout(cfg.vector_bits)
-        fields["specular_color"] = rgb_layout(cfg)
+    for unit, vector in VECTOR_OF.items():
+        if getattr(cfg, f"{unit}_unit"):
+            fields[vector_field(cfg, vector)] = _vector_shape(cfg, vector)
+            fields[f"{unit}_color"] = rgb_layout(cfg)
+    if interpolated_vectors(cfg):
+        fields["bary"] = weights_layout(cfg)
     return data.StructLayout(fields)
 
 

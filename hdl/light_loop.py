@@ -6,7 +6,7 @@ from amaranth.hdl import Module, Mux, Signal
 from amaranth.lib import stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from .layouts import normal_fragment_layout, op_layout, rgb_layout, state_layout, vector_layout
+from .layouts import VECTOR_OF, normal_fragment_layout, op_layout, state_layout, vector_field
 from .rtl_config import rtl_config
 
 __all__ = ["LightLoop"]
@@ -20,7 +20,8 @@ class LightLoop(wiring.Component):
     light cycle leaves (so no cycle is lost between triangles). The fragment
     then issues one op per enabled light slot, lowest slot first; disabled
     slots cost nothing, and a fragment without an enabled light (or skipped
-    as unperturbed) issues one op with ``k = 0``.
+    as unperturbed) issues one op with ``k = 0``. An interpolated vector
+    leaves as the slot's three vertex vectors beside the fragment's weights.
 
     Parameters
     ----------
@@ -57,9 +58,9 @@ class LightLoop(wiring.Component):
         cfg = self._cfg
         n = cfg.n_lights
         bump = Signal(state_layout(cfg))
-        normal = Signal(vector_layout(cfg.normal_bits))
-        gouraud = Signal(rgb_layout(cfg))
-        texel = Signal(rgb_layout(cfg))
+        # The fragment's fields that each of its ops repeats: normal, colours, weights.
+        kept = {name: Signal(field.shape, name=name)
+                for name, field in normal_fragment_layout(cfg) if name != "first"}
         remaining = Signal(n)
         first_op = Signal()
         held = self.busy  # the fragment register holds a fragment
@@ -77,9 +78,7 @@ class LightLoop(wiring.Component):
             ops.valid.eq(held),
             ops.p.first.eq(first_op),
             ops.p.last.eq(last),
-            ops.p.normal.eq(normal),
-            ops.p.gouraud.eq(gouraud),
-            ops.p.texel.eq(texel),
+            *(ops.p[name].eq(value) for name, value in kept.items()),
         ]
         k = Signal(cfg.k_bits)
         with m.Switch(slot):
@@ -87,12 +86,11 @@ class LightLoop(wiring.Component):
                 # The last slot is the default: the case list is complete for any n.
                 with (m.Case(i) if i < n - 1 else m.Default()):
                     m.d.comb += k.eq(bump[f"k_{i}"])
-                    if cfg.diffuse_unit:
-                        m.d.comb += [ops.p.light.eq(bump[f"light_{i}"]),
-                                     ops.p.diffuse_color.eq(bump[f"diffuse_color_{i}"])]
-                    if cfg.specular_unit:
-                        m.d.comb += [ops.p.half.eq(bump[f"half_{i}"]),
-                                     ops.p.specular_color.eq(bump[f"specular_color_{i}"])]
+                    for unit, vector in VECTOR_OF.items():
+                        if getattr(cfg, f"{unit}_unit"):
+                            field = vector_field(cfg, vector)
+                            m.d.comb += [ops.p[field].eq(bump[f"{field}_{i}"]),
+                                         ops.p[f"{unit}_color"].eq(bump[f"{unit}_color_{i}"])]
         # No light left means the fragment had none: k = 0 zeroes every term.
         m.d.comb += ops.p.k.eq(Mux(remaining.any(), k, 0))
 
@@ -110,9 +108,7 @@ class LightLoop(wiring.Component):
 
         with m.If(frag.valid & frag.ready):
             m.d.sync += [
-                normal.eq(frag.p.normal),
-                gouraud.eq(frag.p.gouraud),
-                texel.eq(frag.p.texel),
+                *(value.eq(frag.p[name]) for name, value in kept.items()),
                 remaining.eq(enable),
                 first_op.eq(1),
                 held.eq(1),

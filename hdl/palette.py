@@ -7,7 +7,7 @@ from amaranth.lib import stream, wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
-from .layouts import fragment_layout, normal_fragment_layout, rgb_layout, vector_layout
+from .layouts import fragment_layout, normal_fragment_layout, vector_layout
 from .rtl_config import rtl_config
 
 __all__ = ["BumpPalette"]
@@ -73,27 +73,18 @@ class BumpPalette(wiring.Component):
         ]
 
         # The stage's normal is the read port's own register; the rest is held beside it.
-        gouraud = Signal(rgb_layout(cfg))
-        texel = Signal(rgb_layout(cfg))
-        first = Signal()
+        kept = {name: Signal(field.shape, name=name) for name, field in fragment_layout(cfg) if name != "index"}
         take = self.i.valid & self.i.ready
         m.d.comb += [
             self.i.ready.eq(~self.o.valid | self.o.ready),
             self._read.addr.eq(self.i.p.index),
             self._read.en.eq(take),
             self.o.p.normal.eq(self._read.data),
-            self.o.p.gouraud.eq(gouraud),
-            self.o.p.texel.eq(texel),
-            self.o.p.first.eq(first),
+            *(self.o.p[name].eq(value) for name, value in kept.items()),
             self.busy.eq(self.o.valid),
         ]
         with m.If(take):
-            m.d.sync += [
-                gouraud.eq(self.i.p.gouraud),
-                texel.eq(self.i.p.texel),
-                first.eq(self.i.p.first),
-                self.o.valid.eq(1),
-            ]
+            m.d.sync += [*(value.eq(self.i.p[name]) for name, value in kept.items()), self.o.valid.eq(1)]
         with m.Elif(self.o.ready):
             m.d.sync += self.o.valid.eq(0)
         return m

@@ -10,14 +10,14 @@ unit decides where the pipeline registers go.
 
 from __future__ import annotations
 
-from amaranth.hdl import Mux, Value
+from amaranth.hdl import Cat, Mux, Value
 
 from gbump.model.config import EngineConfig
 
 __all__ = [
     "round_shift", "mul_unorm", "at_most", "positive_part", "raw_dot", "diffuse_intensity",
     "power_address", "specular_intensity", "saturate_k", "modulate_k", "sum_onto",
-    "lit_colour", "final_colour",
+    "lit_colour", "final_colour", "interpolate_vector",
 ]
 
 
@@ -49,6 +49,23 @@ def positive_part(value) -> Value:
 
 
 # --- gbump.model.fragment ---------------------------------------------------------------------
+
+def interpolate_vector(cfg: EngineConfig, vertices, weights) -> Value:
+    """``(Σ_j w_j V_j + 2**(ifb-1)) >> ifb`` per component, an arithmetic shift (round half up).
+
+    ``vertices[j][c]`` signed ``vector_bits`` codes, ``weights[j]`` U1.ifb
+    summing to 1.0: nine products and, per component, two adders and the
+    rounding adder. A convex combination stays inside the codes' range, so
+    the low ``vector_bits`` of the shifted sum are the whole result; three
+    signed components, x lowest, as a :func:`vector_layout` takes them.
+    """
+    ifb, vb = cfg.interp_frac_bits, cfg.vector_bits
+    components = []
+    for c in range(3):
+        total = vertices[0][c] * weights[0] + vertices[1][c] * weights[1] + vertices[2][c] * weights[2]
+        components.append((total + (1 << (ifb - 1))).shift_right(ifb)[:vb])
+    return Cat(*components)
+
 
 def raw_dot(normal, vector) -> Value:
     """B·V exactly: three signed products and two adders (``dot_bits`` wide)."""

@@ -6,8 +6,7 @@ from amaranth.hdl import Cat, Module
 from amaranth.lib import stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from .blend import LATENCY as BLEND_LATENCY
-from .blend import BlendingUnit
+from .blend import BlendingUnit, blend_latency
 from .layouts import color_layout, fragment_layout, state_layout, vector_layout
 from .light_loop import LightLoop
 from .palette import BumpPalette
@@ -22,10 +21,10 @@ def fragment_latency(cfg) -> int:
     """Cycles from a fragment's transfer on ``frag`` to its colour's ``color.valid``, one light.
 
     Each further enabled light adds one cycle. The stages: the palette read
-    (palette mode), the light loop's fragment register, the blending unit,
-    the output buffer.
+    (palette mode), the light loop's fragment register, the blending unit
+    (one stage more with interpolated vectors), the output buffer.
     """
-    return (cfg.normal_source == "palette") + 1 + BLEND_LATENCY + 1
+    return (cfg.normal_source == "palette") + 1 + blend_latency(cfg) + 1
 
 
 def pipeline_signature(cfg) -> wiring.Signature:

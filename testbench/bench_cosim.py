@@ -9,7 +9,8 @@ frame and comparing it, all timed together (the model's render and the build
 are reported apart). A fragment-light cycle is one enabled light of one
 fragment in the blending unit (one for a fragment without a light). Then a
 small frame of the same scene runs on both engines in the same process,
-and the report gives their throughput ratio.
+and the report gives their throughput ratio on it (where Verilator's fixed
+cost per call weighs) and the full frame's Verilator throughput over pysim's.
 """
 
 from __future__ import annotations
@@ -90,6 +91,7 @@ def main(argv=None) -> int:
         "small": {"size": list(args.small), "verilator": small_verilator, "pysim": small_pysim,
                   "verilator_over_pysim": small_verilator["light_cycles_per_second"]
                   / small_pysim["light_cycles_per_second"]},
+        "full_frame_verilator_over_pysim": full["light_cycles_per_second"] / small_pysim["light_cycles_per_second"],
         "goal_light_cycles_per_second": 1_000_000,
     }
     if args.json:
@@ -111,7 +113,8 @@ def _print(r):
     sv, sp = s["verilator"], s["pysim"]
     print(f"  {s['size'][0]}x{s['size'][1]} ({sv['light_cycles']} fragment-light cycles): "
           f"pysim {sp['light_cycles_per_second']:.0f}/s, verilator {sv['light_cycles_per_second']:.0f}/s, "
-          f"ratio {s['verilator_over_pysim']:.0f}x")
+          f"ratio {s['verilator_over_pysim']:.0f}x; full-frame verilator over pysim "
+          f"{r['full_frame_verilator_over_pysim']:.0f}x")
 
 
 if __name__ == "__main__":

@@ -155,7 +155,15 @@ def _report(cfg):
 
 
 def run_sweep(configs, *, jobs: int = 2, progress=None) -> list:
-    """Gate reports of ``configs`` (in their order), ``jobs`` configurations at a time."""
+    """Gate reports of ``configs`` (in their order), ``jobs`` configurations at a time.
+
+    Every configuration is checked against what the RTL can build before any
+    synthesis starts, so that a bad point fails the sweep at once.
+    """
+    from gbump.hdl.rtl_config import rtl_config
+
+    for cfg in configs:
+        rtl_config(cfg, "FragmentPipeline")
     reports = [None] * len(configs)
     with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
         futures = {pool.submit(_report, cfg): i for i, cfg in enumerate(configs)}
@@ -188,6 +196,7 @@ def rows(spec: SweepSpec, configs, reports) -> list:
         })
         for unit in _unit_names():
             row[f"ge_{unit.replace(' ', '_').replace('-', '_')}"] = per_unit[unit][0].ge if unit in per_unit else 0.0
+        row["rtl_digest"] = rep.rtl_digest
         row["yosys"] = rep.yosys_version
         out.append(row)
     return out

@@ -4,9 +4,11 @@ A payload port's layout is a list of scalar fields (name, offset from the
 LSB, width, signedness), as :func:`gbump.hdl.layouts.leaf_fields` gives
 them. A field name ``base_slot[comp]`` (``light_0[2]``, ``k_3``,
 ``gouraud[1]``, ``enable``) names column ``base`` of a record array, light
-slot ``slot`` and component ``comp``. Packing works on whole columns: one
-pass per field, never per record, into little-endian uint32 words (word 0
-holds bits 0..31), the layout of a Verilator wide signal.
+slot ``slot`` and component ``comp``; each further index goes one axis
+deeper (``half_vertex_0[1][2]``: slot 0, vertex 1, component 2). Packing
+works on whole columns: one pass per field, never per record, into
+little-endian uint32 words (word 0 holds bits 0..31), the layout of a
+Verilator wide signal.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from gbump.model.errors import GbumpError
 
 __all__ = ["Field", "words_for", "pack", "unpack", "record_columns"]
 
-_NAME = re.compile(r"^(?P<base>[A-Za-z_]*?)(?:_(?P<slot>\d+))?(?:\[(?P<comp>\d+)\])?$")
+_NAME = re.compile(r"^(?P<base>[A-Za-z_]*?)(?:_(?P<slot>\d+))?(?P<comps>(?:\[\d+\])*)$")
 
 
 @dataclass(frozen=True)
@@ -62,12 +64,12 @@ def record_columns(records: np.ndarray, fields, extra=None) -> dict:
         match = _NAME.match(f.name)
         if match is None or match["base"] not in (records.dtype.names or ()):
             raise GbumpError(f"payload field '{f.name}' names no field of the records ({', '.join(records.dtype.names)})")
-        base, slot, comp = match["base"], match["slot"], match["comp"]
+        base, slot = match["base"], match["slot"]
         column = records[base]
         if slot is not None:
             column = column[:, int(slot)]
-        if comp is not None:
-            column = column[..., int(comp)]
+        for comp in re.findall(r"\d+", match["comps"]):
+            column = column[:, int(comp)]
         columns[f.name] = column.astype(np.int64)
     return columns
 

@@ -108,9 +108,10 @@ def code_stream(cfg: EngineConfig, seed: int, triangles: int, per_triangle, *, e
     """A stream of raw codes over each field's whole range (what the RTL's ports can carry).
 
     ``extreme`` draws every value from its range's corners: normals and vectors
-    at -2**(bits-1), 0 and the top code, colours 0 or full, k codes above 1.0.
-    ``enables`` (one per triangle) fixes the enable patterns; ``per_triangle``
-    is an int or one count per triangle.
+    at -2**(bits-1), 0 and the top code, colours 0 or full, k codes above 1.0,
+    barycentric weights at a vertex, an edge's midpoint or (1/2, 1/4, 1/4),
+    where the interpolation's rounding ties. ``enables`` (one per triangle)
+    fixes the enable patterns; ``per_triangle`` is an int or one count per triangle.
     """
     rng = np.random.default_rng(seed)
     n = cfg.n_lights
@@ -142,6 +143,11 @@ def code_stream(cfg: EngineConfig, seed: int, triangles: int, per_triangle, *, e
     frag["gouraud"] = unsigned(cfg.color_max, (total, 3))
     frag["texel"] = unsigned(cfg.color_max, (total, 3))
     frag["normal"] = signed(cfg.normal_bits, (total, 3))
+    for name in ("light_vertex", "half_vertex"):
+        if name in tri.dtype.names:
+            tri[name] = signed(cfg.vector_bits, (triangles, n, 3, 3))
+    if "bary" in frag.dtype.names:
+        frag["bary"] = _weights(rng, cfg.interp_frac_bits, total, extreme)
     unperturbed = rng.random(total) < 0.2
     frag["normal"][unperturbed] = (0, 0, cfg.normal_one - 1)
     frag["index"] = rng.integers(0, cfg.palette_entries, total)
@@ -149,6 +155,18 @@ def code_stream(cfg: EngineConfig, seed: int, triangles: int, per_triangle, *, e
     palette = signed(cfg.normal_bits, (palettes, cfg.palette_entries, 3))
     palette[:, 0] = (0, 0, cfg.normal_one - 1)
     return FragmentStream(cfg, tri, frag, power, palette if palettes > 1 else palette[0])
+
+
+def _weights(rng, frac_bits, count, extreme):
+    """(count, 3) weights summing to exactly 2**frac_bits, in a random vertex order."""
+    one = 1 << frac_bits
+    if extreme:
+        corners = np.array([[one, 0, 0], [one // 2, one // 2, 0], [one // 2, one // 4, one // 4]])
+        weights = corners[rng.integers(0, len(corners), count)]
+    else:
+        cuts = np.sort(rng.integers(0, one + 1, (count, 2)), axis=1)
+        weights = np.stack([cuts[:, 0], cuts[:, 1] - cuts[:, 0], one - cuts[:, 1]], axis=1)
+    return rng.permuted(weights, axis=1)
 
 
 async def send(ctx, port, payloads, rng=None, stall=0.0):

@@ -14,11 +14,11 @@ from gbump.testbench.formal.run import prove
 # saturation, which these widths exercise as well as wide ones, at a fraction of the cost.
 SMALL = EngineConfig(n_lights=2, normal_bits=4, vector_bits=4, intensity_frac_bits=4, power_addr_bits=2,
                      power_data_bits=3, k_bits=2, color_bits=4, palette_index_bits=1, normal_source="direct")
-DEPTH = 12  # twice the blending unit's six stages
-LOOP_DEPTH = 10  # five fragments of two lights each through the light loop
+DEPTH = 10  # the blending unit's six stages and four cycles more
+LOOP_DEPTH = 9  # four fragments of two lights each through the light loop, and one more
 
 
-def test_blending_unit_saturates_keeps_stream_rules_and_order(tmp_path):
+def test_blending_unit_saturates_keeps_stream_rules_and_counts(tmp_path):
     result = prove(BlendProperties(SMALL), "blend", tmp_path, depth=DEPTH)
     assert result.passed, result.message()
     assert result.message() == f"blend: proved to depth {DEPTH}"

@@ -12,15 +12,18 @@ back into the unit disk (the front hemisphere inside radius 1/√2), so a
 bump that tilts a silhouette's normal away from the viewer still has a
 texel. Per vertex the geometry stage sets the map coordinate ``c`` of the
 eye-space vertex normal; per fragment the bump map's perturbation
-``(Δu, Δv)`` moves the interpolated coordinate by a 2 × 2 matrix ``M``,
-``c``'s derivative at the triangle's normal applied to the frame axes T and
-B, and the maps are read with bilinear filtering. Direct3D 6 sets that
+``(Δu, Δv)`` — the tangential part ``(b_x, b_y)`` of its unit normal, signed
+values in [-1, 1] as a du/dv map holds them — moves the interpolated
+coordinate by a 2 × 2 matrix ``M``, ``c``'s derivative at the triangle's
+normal applied to the frame axes T and B, and the maps are read with
+bilinear filtering. Direct3D 6 sets that
 matrix per texture stage, not per triangle; a per-triangle one (made by the
 geometry stage like the Gouraud engine's bump state) is the generous
 reading, without which a curved surface's bumps would be lit from wrong
 directions.
 
-What this costs in quality: the perturbation is linear in the coordinate,
+What this costs in quality: the perturbation is linear in the coordinate
+(right for small bumps, too weak for steep ones),
 the maps have ``ENV_MAP_SIZE``² texels, H belongs to one distant viewer,
 and lights must be distant and stationary: moving one, or a new
 shininess, means rebuilding a map. Per fragment nothing depends on the
@@ -34,7 +37,6 @@ import numpy as np
 from .attributes import unit
 from .base import Engine
 from .ops import LOOKUP, TEXTURE, OpCount, Ops, interpolated
-from .visa import perturbation
 
 __all__ = ["ENGINE", "ENV_MAP_SIZE", "environment_maps", "sample_map", "map_coordinate", "coordinate_derivative"]
 
@@ -96,8 +98,8 @@ def shade(attrs):
     geo = attrs.frame.prepared.geometry
     coords = attrs.interpolate(map_coordinate(geo.normals @ to_eye.T))
     t, b, n = (axis @ to_eye.T for axis in attrs.face_frame)
-    delta = perturbation(attrs.bump)
-    coords = coords + delta[:, :1] * coordinate_derivative(n, t) + delta[:, 1:] * coordinate_derivative(n, b)
+    du, dv = attrs.bump[:, :1], attrs.bump[:, 1:2]
+    coords = coords + du * coordinate_derivative(n, t) + dv * coordinate_derivative(n, b)
     values = np.unique(attrs.shininess)
     diffuse_map, specular_maps = environment_maps(attrs, values)
     acc_d = sample_map(diffuse_map, coords) * attrs.diffuse

@@ -6,11 +6,12 @@ keeps the stream rules and brackets each fragment's ops with ``first`` …
 ``last``, as the light loop does. Asserted:
 
 - the colour stream keeps the stream rules;
-- one colour per fragment, in order: colours never outnumber fragments,
-  at most the pipeline's depth are in flight, none when the unit is not busy;
+- one colour per fragment: colours never outnumber fragments, at most the
+  pipeline's depth are in flight, none when the unit is not busy;
 - saturation, not wrapping: adding light never darkens, so each colour is at
   least its own fragment's Gouraud colour (a wrapped sum would fall below),
-  and a fragment at full Gouraud colour comes out at full colour.
+  and a fragment at full Gouraud colour comes out at full colour. Colours
+  are paired with their fragments through an in-order queue.
 
 The texel is assumed white (``color_max``), where texture modulation is the
 identity: the floor is then the Gouraud colour itself, and the proof needs
