@@ -23,6 +23,7 @@ demo: $(STAMP)
 	$(BIN)/gbump render torus-spheres --mode float -o $(OUT)/torus-spheres-float.png --compare ideal
 	$(BIN)/gbump render torus-spheres --mode ideal -o $(OUT)/torus-spheres-ideal.png --compare fixed
 	$(BIN)/gbump cosim torus-spheres --engine verilator -o $(OUT)/cosim
+	$(BIN)/gbump figures -o $(OUT)/figures
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 --dist loadgroup -q

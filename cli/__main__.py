@@ -9,7 +9,7 @@ import sys
 from gbump.model.errors import GbumpError
 
 # Each verb is a module of this package with NAME, HELP, add_arguments(parser) and run(args).
-VERBS = ["config", "gates", "verilog", "cosim", "render", "figures", "compare"]
+VERBS = ["config", "gates", "verilog", "cosim", "render", "figures", "compare", "bench"]
 
 
 def build_parser() -> argparse.ArgumentParser:

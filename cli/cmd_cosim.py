@@ -25,6 +25,8 @@ def add_arguments(parser):
     parser.add_argument("--stall", type=_probability, default=0.1, metavar="P",
                         help="stall probability per cycle on input and on output (default 0.1; 0 for none)")
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
+    parser.add_argument("--no-skip", action="store_true",
+                        help="turn off the lossless skips (per-triangle light culling, the model's shortcuts)")
     parser.add_argument("-o", "--output", metavar="DIR",
                         help="write model.png, rtl.png and diff.png here (always on a mismatch; default out/cosim)")
 
@@ -51,7 +53,7 @@ def run(args) -> int:
     engine = make_engine(args.engine, cfg)
     stalls = StallPattern(args.seed, args.stall, args.stall)
     try:
-        report = cosim_scene(scene, cfg, args.size, engine, stalls)
+        report = cosim_scene(scene, cfg, args.size, engine, stalls, skip=not args.no_skip)
     except EngineError as e:
         print(f"gbump cosim: RTL failure: {e}")
         return 1

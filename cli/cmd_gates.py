@@ -7,7 +7,8 @@ import json
 import sys
 
 from gbump.testbench.gates import FLOWS, PAPER_RANGE, SynthesisError, cache_dir, gate_report
-from gbump.testbench.gates_sweep import load_sweep, run_sweep, write_outputs
+from gbump.testbench.gates_sweep import load_sweep, run_sweep
+from gbump.testbench.gates_tables import write_outputs
 
 from .common import Progress, add_config_option, config_from_args
 

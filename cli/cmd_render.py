@@ -28,7 +28,10 @@ def add_arguments(parser):
     parser.add_argument("-o", "--out", metavar="OUT", help="write the image (any format OpenImageIO writes: .png, .exr, .tif)")
     parser.add_argument("--compare", choices=MODES, metavar="MODE", help="also render MODE and report the error metrics")
     parser.add_argument("--error-image", metavar="FILE", help="with --compare: write |a - b| x 8 as an image")
-    parser.add_argument("--json", action="store_true", help="print one JSON object with counts, seconds and metrics")
+    parser.add_argument("--json", action="store_true",
+                        help="print one JSON object with counts, seconds, metrics and what was skipped")
+    parser.add_argument("--no-skip", action="store_true",
+                        help="turn off the lossless skips (per-triangle light culling, the fragment stage's shortcuts)")
 
 
 def run(args) -> int:
@@ -52,7 +55,7 @@ def run(args) -> int:
 
         frame = build_frame(prepared, size=args.size, progress=advance)
     if args.engine == GOURAUD:
-        result = render_frame(frame, args.mode)
+        result = render_frame(frame, args.mode, skip=not args.no_skip)
     else:
         result = render_engine(frame, args.engine)
     report = {
@@ -64,6 +67,8 @@ def run(args) -> int:
         },
         "seconds": {"assets": round(assets, 6), **{key: round(value, 6) for key, value in result.timings.items()}},
     }
+    if "skip" in result.stats:
+        report["skip"] = result.stats["skip"]
     if args.out:
         write_image(args.out, result.image, result.color_max if result.mode == "fixed" else None)
         report["out"] = args.out

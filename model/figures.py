@@ -72,6 +72,8 @@ class Panel:
 
 @dataclass(frozen=True)
 class Figure:
+    """One of the paper's figures: its number, caption, what to look for, and its panels."""
+
     number: int
     caption: str
     shows: str
@@ -79,6 +81,7 @@ class Figure:
 
 
 def _scene(text: str) -> Scene:
+    """A built-in scene by name, or the text of a figure's own scene."""
     if "\n" in text:
         return parse_scene(text, "figure scene", name="figure")
     return load_scene(text)
@@ -90,10 +93,12 @@ def _with_bump(scene: Scene, **changes) -> Scene:
 
 
 def nearest_filter(scene: Scene) -> Scene:
+    """Every bump map sampled nearest (Figure 5A's unfiltered panel)."""
     return _with_bump(scene, filter="nearest")
 
 
 def flat_map(scene: Scene) -> Scene:
+    """Every bump map flat (Figure 8's facets)."""
     objects = tuple(dataclasses.replace(obj, bump=BumpSpec()) for obj in scene.objects)
     return dataclasses.replace(scene, objects=objects)
 
@@ -207,6 +212,7 @@ class PanelResult:
 
 
 def render_panel(panel: Panel, base: EngineConfig, size) -> PanelResult:
+    """Render ``panel`` at ``size`` (w, h) with ``base`` plus the panel's changes, and its reference."""
     scene = _scene(panel.scene)
     cfg = base.replace(**panel.config)
     drawn = panel.variant(scene) if panel.variant else scene

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .config import EngineConfig
+from .errors import GbumpError
 from .fixedpoint import signed_code, unorm_code
 from .power_table import power_table
 from .records import FloatFragmentStream, FragmentStream, fragment_dtype, triangle_dtype
@@ -24,9 +25,19 @@ def table_per_shininess(cfg: EngineConfig, shininess):
     return tables, index.astype(np.int32)
 
 
+def _finite(records, what: str):
+    """Refuse NaN or infinity in any float field: a code made from one would be garbage."""
+    for name in records.dtype.names:
+        values = records[name]
+        if values.dtype.kind == "f" and not np.all(np.isfinite(values)):
+            bad = int(np.flatnonzero(~np.all(np.isfinite(values.reshape(len(values), -1)), axis=1))[0])
+            raise GbumpError(f"float stream: {what} {bad} has a NaN or infinite '{name}'")
+
+
 def quantize_triangles(cfg: EngineConfig, float_triangles):
     """Fixed bump states, power tables and table indices from float bump states."""
     ft = float_triangles
+    _finite(ft, "triangle")
     tri = np.zeros(len(ft), dtype=triangle_dtype(cfg))
     tri["light"] = signed_code(ft["light"], cfg.vector_bits)
     tri["half"] = signed_code(ft["half"], cfg.vector_bits)
@@ -44,6 +55,7 @@ def quantize_triangles(cfg: EngineConfig, float_triangles):
 def quantize_fragments(cfg: EngineConfig, float_fragments, palette_indices=None):
     """Fixed fragments: Gouraud colour and texel to codes, normals to codes (or palette indices)."""
     ff = float_fragments
+    _finite(ff, "fragment")
     frag = np.zeros(len(ff), dtype=fragment_dtype(cfg))
     for name in ("triangle", "x", "y"):
         frag[name] = ff[name]

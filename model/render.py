@@ -27,7 +27,9 @@ from .camera import View, make_view
 from .color_dda import dda_colors, dda_max_steps, dda_setup
 from .config import EngineConfig
 from .fixedpoint import signed_code, unorm_code
+from .fast_stage import fragment_stage_fast
 from .fragment import fragment_stage_fixed, fragment_stage_float
+from .frame_skip import cull_frame_lights, frame_skip_report
 from .geometry import float_bump_states, vertex_colors
 from .interpolate import linear_attribute, perspective_attribute, span_edges
 from .prepare import PreparedScene, prepare_scene
@@ -189,12 +191,16 @@ def _run_starts(sorted_values) -> np.ndarray:
 
 
 def render_scene(scene, cfg: EngineConfig | None = None, mode: str = "fixed", size=(640, 480),
-                 progress=None) -> RenderResult:
+                 progress=None, skip: bool = False) -> RenderResult:
     """Render ``scene`` (a Scene or PreparedScene) in ``mode`` at ``size`` = (w, h)."""
-    return render_frame(build_frame(scene, cfg, size, progress), mode)
+    return render_frame(build_frame(scene, cfg, size, progress), mode, skip)
 
 
-def render_frame(frame: Frame, mode: str = "fixed") -> RenderResult:
+def render_frame(frame: Frame, mode: str = "fixed", skip: bool = False) -> RenderResult:
+    """``skip`` (fixed mode): disable the bump lights each triangle cannot use and
+    compute the fragment stage's shortcuts (``model/frame_skip.py``,
+    ``model/fast_stage.py``); the image is the same bit for bit, and
+    ``stats["skip"]`` says what was skipped."""
     if mode not in MODES:
         raise ValueError(f"mode must be one of {', '.join(MODES)}, not {mode!r}")
     timings = dict(frame.timings)
@@ -211,9 +217,12 @@ def render_frame(frame: Frame, mode: str = "fixed") -> RenderResult:
         triangle_index, float_tri, normals, indices, texels = _stream_parts(frame, mode)
         start = _tick(timings, "stream", start)
         if mode == "fixed":
-            stream = _fixed_stream(frame, triangle_index, float_tri, normals, indices, texels)
+            stream = reference = _fixed_stream(frame, triangle_index, float_tri, normals, indices, texels)
+            cull = None
+            if skip:
+                stream, cull = cull_frame_lights(frame, stream)
             start = _tick(timings, "stream", start)
-            colors, stats["stage"] = _fixed_colors(stream)
+            colors, stats["stage"] = _fixed_colors(stream, fragment_stage_fast if skip else fragment_stage_fixed)
             background = unorm_code(frame.prepared.scene.background, cfg.color_max).astype(np.uint16)
         else:
             float_stream = _float_stream(frame, triangle_index, float_tri, normals, indices, texels)
@@ -225,12 +234,15 @@ def render_frame(frame: Frame, mode: str = "fixed") -> RenderResult:
     image = compose(frame.size, *xy, colors, background)
     _tick(timings, "compose", start)
     timings["frame"] = sum(v for k, v in timings.items() if k != "assets")
+    if mode == "fixed":
+        # Bookkeeping, outside the frame's time.
+        stats["skip"] = frame_skip_report(frame, reference, stream if skip else None, cull)
     return RenderResult(mode, frame.size, image, stream, float_stream, colors, background, cfg.color_max,
                         stats, timings, xy)
 
 
-def _fixed_colors(stream: FragmentStream):
-    """``fragment_stage_fixed`` on the stream, in two halves on two threads for large frames.
+def _fixed_colors(stream: FragmentStream, stage=fragment_stage_fixed):
+    """``stage`` (the fixed fragment stage) on the stream, in two halves on two threads for large frames.
 
     NumPy releases the GIL inside its array loops, so the halves overlap on a
     two-core machine; the colours are those of one call, and so are the event
@@ -239,11 +251,11 @@ def _fixed_colors(stream: FragmentStream):
     n = len(stream.fragments)
     if n < _PARALLEL_FRAGMENTS:
         stats = {}
-        return fragment_stage_fixed(stream, stats), stats
+        return stage(stream, stats), stats
     halves = [FragmentStream(stream.cfg, stream.triangles, stream.fragments[a:b], stream.power_tables, stream.palette)
               for a, b in ((0, n // 2), (n // 2, n))]
     parts = [{}, {}]
-    colors = list(_POOL.map(fragment_stage_fixed, halves, parts))
+    colors = list(_POOL.map(stage, halves, parts))
     stats = {}
     for part in parts:
         for key, value in part.items():

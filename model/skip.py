@@ -29,16 +29,23 @@ __all__ = ["tile_cones", "triangle_cones", "cull_lights", "CullReport"]
 _MARGIN = 1e-9
 
 
-def tile_cones(normals, tile: int):
+def tile_cones(normals, tile: int, ignore=None):
     """Per tile of a (H, W, 3) normal map: (cos of the largest tilt, largest length).
 
     ``normals`` may be floats or decoded codes; a tile that is not full (at the
-    map's border) covers what is there.
+    map's border) covers what is there. Texels where the (H, W) mask ``ignore``
+    is true are left out, as the border's padding is (fragments that sample
+    them get no blend, e.g. unperturbed ones under ``skip_unperturbed``): a
+    tile with nothing left has cos 1 and length 0, the cone of no normal. A
+    zero-length normal counts as tilted all the way (cos -1).
     """
     h, w, _ = normals.shape
     th, tw = -(-h // tile), -(-w // tile)
     length = np.linalg.norm(normals, axis=-1)
     cos = np.where(length > 0, normals[..., 2] / np.where(length > 0, length, 1), -1.0)
+    if ignore is not None:
+        cos = np.where(ignore, 1.0, cos)
+        length = np.where(ignore, 0.0, length)
     pad_h, pad_w = th * tile - h, tw * tile - w
     cos = np.pad(cos, ((0, pad_h), (0, pad_w)), constant_values=1.0)
     length = np.pad(length, ((0, pad_h), (0, pad_w)), constant_values=0.0)
@@ -61,8 +68,10 @@ def triangle_cones(tile_cos, tile_len, uv_min, uv_max, map_size, tile: int, reac
     span = hi - lo
     cos = np.full(len(lo), np.inf)
     length = np.zeros(len(lo))
-    for du in range(reach):
-        for dv in range(reach):
+    # Footprints are mostly a tile or two wide: no pass beyond the widest one.
+    reach_u, reach_v = (min(reach, int(span[:, a].max(initial=0)) + 1) for a in (0, 1))
+    for du in range(reach_u):
+        for dv in range(reach_v):
             inside = (du <= span[:, 0]) & (dv <= span[:, 1])
             u = (lo[:, 0] + du) % tw
             v = (lo[:, 1] + dv) % th
@@ -80,11 +89,13 @@ class CullReport(dict):
 
 def _max_dot(vectors, cos_theta, norm_max, slack):
     """Upper bound of B·V over the cone, per (triangle, light)."""
-    length = np.linalg.norm(vectors, axis=-1)
-    cos_phi = np.where(length > 0, vectors[..., 2] / np.where(length > 0, length, 1), 1.0)
-    phi = np.arccos(np.clip(cos_phi, -1, 1))
-    theta = np.arccos(np.clip(cos_theta, -1, 1))[:, None]
-    best = np.cos(np.maximum(phi - theta, 0.0))
+    length = np.sqrt(vectors[..., 0] ** 2 + vectors[..., 1] ** 2 + vectors[..., 2] ** 2)
+    cos_phi = np.clip(np.where(length > 0, vectors[..., 2] / np.where(length > 0, length, 1), 1.0), -1, 1)
+    cos_t = np.clip(cos_theta, -1, 1)[:, None]
+    # cos(max(phi - theta, 0)) without arccos: 1 inside the cone, else cos(phi - theta)
+    # = cos phi cos theta + sin phi sin theta (both angles in [0, pi], sines >= 0).
+    apart = cos_phi * cos_t + np.sqrt(1 - cos_phi ** 2) * np.sqrt(1 - cos_t ** 2)
+    best = np.where(cos_phi >= cos_t, 1.0, np.minimum(apart, 1.0))
     bound = norm_max[:, None] * length * best + slack * length
     return bound + _MARGIN * (1 + np.abs(bound))
 
@@ -94,7 +105,8 @@ def cull_lights(cfg: EngineConfig, triangles, power_tables, cos_theta, norm_max,
 
     Returns ``(new_triangles, CullReport)``; the input array is not changed.
     ``slack`` is the largest distance between a normal of the cone and the code
-    the fragment stage will see (0 when the cone was measured on codes).
+    the fragment stage will see (0 when the cone was measured on codes): a
+    number, or a (T, 1) array of one per triangle.
     """
     tri = triangles.copy()
     n = cfg.n_lights

@@ -7,9 +7,10 @@ configurations — the paper's constant L and H per triangle, interpolated H,
 interpolated L and H (``half_vector`` / ``light_vector = "interpolated"``) —
 and reports each one's error against the ``ideal`` rendering, the share of
 flat-shaded triangles (``gbump.model.figures``), and, with ``--gates``, the
-gate equivalents of the RTL that configuration generates (``gbump gates``;
-"RTL pending" while the RTL does not build interpolated vectors). Prints the
-markdown table of ``docs/benchmarks.md``.
+gate equivalents of the RTL that configuration generates (the headline of
+``gbump gates --config FILE``: flattened, memories as RAM; "RTL pending" if
+the RTL does not build the configuration). Prints the two markdown tables of
+``docs/benchmarks.md``, "Future work: interpolated vectors".
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import math
 import sys
 
 from gbump.model.config import EngineConfig
-from gbump.model.errors import ConfigError, GbumpError
+from gbump.model.errors import GbumpError
 from gbump.model.metrics import compare_images
 from gbump.model.prepare import prepare_scene
 from gbump.model.render import build_frame, render_frame
@@ -52,28 +53,37 @@ def measure(scene_name: str, cfg: EngineConfig, size) -> dict:
     return metrics
 
 
-def gate_column(cfg: EngineConfig, synthesize: bool) -> str:
-    """The gate equivalents of ``cfg``'s RTL, "RTL pending" if the RTL rejects it, "-" without synthesis."""
+def gate_column(cfg: EngineConfig, synthesize: bool):
+    """The gate equivalents of ``cfg``'s RTL (a number), "RTL pending" if the RTL rejects it, "-" without synthesis."""
     from gbump.hdl.rtl_config import rtl_config
 
     try:
         rtl_config(cfg, "FragmentPipeline")
-    except ConfigError:
+    except ValueError:  # a ConfigError: the RTL does not build this configuration
         return RTL_PENDING
     if not synthesize:
         return "-"
     from gbump.testbench.gates import gate_report
 
-    return f"{gate_report(cfg, flows=('flat',)).total.ge:,.0f}"
+    return gate_report(cfg, flows=("flat",)).total.ge
 
 
 def format_table(rows, gates: dict) -> str:
-    lines = ["| scene | vectors | PSNR dB | mean LSB | max LSB | flat-shaded triangles | gates (GE) |",
-             "|---|---|---|---|---|---|---|"]
+    """The error table (scene × variant) and the gate table (variant, against the paper's constant vectors)."""
+    lines = ["| scene | vectors | PSNR dB | mean LSB | max LSB | flat-shaded triangles |",
+             "|---|---|---|---|---|---|"]
     for scene, variant, m in rows:
         psnr = "inf" if math.isinf(m["psnr_db"]) else f"{m['psnr_db']:.2f}"
         lines.append(f"| {scene} | {variant} | {psnr} | {m['mean_abs_lsb']:.3f} | {m['max_abs_lsb']:.1f} "
-                     f"| {100 * m['flat_triangles']:.1f} % | {gates[variant]} |")
+                     f"| {100 * m['flat_triangles']:.1f} % |")
+    lines += ["", "| vectors | gates (GE) | against constant |", "|---|---|---|"]
+    paper = gates.get("constant")
+    for variant, ge in gates.items():
+        if isinstance(ge, (int, float)):
+            ratio = f"× {ge / paper:.2f}" if isinstance(paper, (int, float)) and paper else "-"
+            lines.append(f"| {variant} | {ge:,.0f} | {ratio} |")
+        else:
+            lines.append(f"| {variant} | {ge} | - |")
     return "\n".join(lines) + "\n"
 
 

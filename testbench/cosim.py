@@ -60,6 +60,8 @@ class CosimReport:
         ``render`` (model), ``engine`` (RTL run), ``build`` (0 when cached).
     images : dict
         ``model`` and ``rtl`` frame buffers (scenes only).
+    skip : dict or None
+        What the model's render skipped (scenes only; ``gbump.model.frame_skip``).
     """
 
     engine: str
@@ -70,6 +72,7 @@ class CosimReport:
     coverage: dict
     seconds: dict
     images: dict = field(default_factory=dict)
+    skip: dict | None = None
 
     @property
     def equal(self) -> bool:
@@ -95,6 +98,7 @@ class CosimReport:
             "seconds": self.seconds,
             "counters": self.result.counters,
             "coverage": self.coverage,
+            **({"skip": self.skip} if self.skip is not None else {}),
         }
 
 
@@ -136,12 +140,18 @@ def cosim_stream(engine, stream: FragmentStream, stalls: StallPattern | None = N
                        {"render": 0.0, "engine": result.seconds, "build": result.build_seconds})
 
 
-def cosim_scene(scene, cfg: EngineConfig, size, engine, stalls: StallPattern | None = None) -> CosimReport:
-    """Render ``scene`` with the model, run its stream on ``engine``, compare the frame buffers."""
+def cosim_scene(scene, cfg: EngineConfig, size, engine, stalls: StallPattern | None = None,
+                skip: bool = False) -> CosimReport:
+    """Render ``scene`` with the model, run its stream on ``engine``, compare the frame buffers.
+
+    ``skip``: the model culls the bump lights each triangle cannot use (the RTL
+    then spends no cycle on them) and takes its shortcuts; ``skip`` in the
+    report says what was skipped.
+    """
     from gbump.model.render import render_scene
 
     start = time.perf_counter()
-    render = render_scene(scene, cfg, "fixed", size)
+    render = render_scene(scene, cfg, "fixed", size, skip=skip)
     render_seconds = time.perf_counter() - start
     stream = render.stream
     _, result, coverage = _run(engine, stream, stalls)
@@ -159,7 +169,8 @@ def cosim_scene(scene, cfg: EngineConfig, size, engine, stalls: StallPattern | N
             shown.append(_mismatch(stream, i, render.image[y, x], rtl_image[y, x]))
     return CosimReport(engine.name, len(stream.fragments), int(len(xs)), shown, result, coverage,
                        {"render": render_seconds, "engine": result.seconds, "build": result.build_seconds},
-                       {"model": render.image, "rtl": rtl_image, "color_max": render.color_max})
+                       {"model": render.image, "rtl": rtl_image, "color_max": render.color_max},
+                       render.stats.get("skip"))
 
 
 def _last_writers(pix):

@@ -64,7 +64,7 @@ def pack_stream(stream: FragmentStream, plan: DrivePlan, ports: PortMap) -> Pack
         port = ports.table_data("power")
         field = (Field("entry", 0, port.width, False),)
         power = pack(field, {"entry": tables.reshape(-1)}, tables.size, port.width, "power-table entry")
-        power = power.reshape(len(tables), cfg.power_entries, -1)
+        power = power.reshape(len(tables), cfg.power_entries, power.shape[-1])  # also for no table at all
     palette = np.zeros((1, 1, 1), dtype=np.uint32)
     if ports.has_palette:
         palettes = stream.palettes
@@ -73,5 +73,5 @@ def pack_stream(stream: FragmentStream, plan: DrivePlan, ports: PortMap) -> Pack
         flat = palettes.reshape(-1, 3)
         columns = {f.name: flat[:, int(f.name.strip("[]"))] for f in fields}
         palette = pack(fields, columns, len(flat), port.width, "palette entry")
-        palette = palette.reshape(len(palettes), cfg.palette_entries, -1)
+        palette = palette.reshape(len(palettes), cfg.palette_entries, palette.shape[-1])
     return PackedStream(frag, first, state, power, palette, ports.payload_fields("color"))

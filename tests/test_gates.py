@@ -248,10 +248,3 @@ def test_sweep_points_each_and_grid():
     assert len(paper) == len({c.digest() for c in paper}) == 15
     assert {c.n_lights for c in paper} == {1, 2, 3, 4} and {c.power_entries for c in paper} == {64, 128, 256, 512, 1024}
 
-
-def test_sweep_refuses_a_point_the_rtl_cannot_build_before_synthesis(tmp_path, capsys):
-    sweep = tmp_path / "interp.toml"
-    sweep.write_text("[values]\nhalf_vector = ['constant', 'interpolated']\n")
-    assert main(["gates", "--sweep", str(sweep), "--out", str(tmp_path / "out")]) == 2
-    assert "half_vector must be 'constant' for the RTL" in capsys.readouterr().err
-    assert not (tmp_path / "out").exists()

@@ -8,7 +8,6 @@ from gbump.hdl.palette import BumpPalette
 from gbump.hdl.power_table import PowerTable
 from gbump.hdl.top import FragmentPipeline
 from gbump.model.config import EngineConfig
-from gbump.model.errors import ConfigError
 from gbump.testbench import pysim
 from gbump.testbench.pysim import PysimEngine
 
@@ -24,16 +23,6 @@ BLOCKS = [FragmentPipeline, LightLoop, BlendingUnit, PowerTable, BumpPalette]
 def test_a_configuration_must_be_an_engine_config(block):
     with pytest.raises(TypeError, match=rf"^{block.__name__} needs an EngineConfig, not \{{'n_lights': 4\}}$"):
         block({"n_lights": 4})
-
-
-@pytest.mark.parametrize("block", BLOCKS, ids=lambda b: b.__name__)
-@pytest.mark.parametrize("field", ["half_vector", "light_vector"])
-def test_interpolated_vectors_are_refused(block, field):
-    cfg = EngineConfig(**{field: "interpolated"})
-    with pytest.raises(ValueError) as info:
-        block(cfg)
-    assert str(info.value) == f"EngineConfig.{field} must be 'constant' for the RTL, not 'interpolated'"
-    assert isinstance(info.value, ConfigError)
 
 
 def test_the_palette_needs_palette_mode():

@@ -226,21 +226,17 @@ def test_the_packing_places_every_vertex_vector_and_weight():
         assert np.array_equal(frag[f"bary[{j}]"], stream.fragments["bary"][:, j])
 
 
-@pytest.fixture(scope="module")
-def interpolated_verilog(tmp_path_factory):
-    cfg = EngineConfig(n_lights=2, normal_source="direct", power_addr_bits=4, **BOTH)
-    verilog_path, ports_path = generate_verilog(cfg, tmp_path_factory.mktemp("verilog-interpolated"))
-    return cfg, verilog_path, json.loads(ports_path.read_text())
-
-
-def test_lint_of_an_interpolated_configuration_is_clean(interpolated_verilog):
-    _, verilog_path, _ = interpolated_verilog
+def test_lint_of_the_default_widths_interpolated_is_clean(tmp_path):
+    verilog_path, _ = generate_verilog(EngineConfig(**BOTH), tmp_path)
     assert run_lint(verilog_path).ok
     assert set(run_lint(verilog_path, waivers=()).warnings) == set(LINT_WAIVERS)
 
 
-def test_synthesis_of_an_interpolated_configuration_leaves_no_latch(interpolated_verilog):
-    _, verilog_path, _ = interpolated_verilog
+def test_synthesis_of_an_interpolated_configuration_leaves_no_latch(tmp_path):
+    # Narrow widths: the same structure (eighteen interpolation products) in a fifth of the time.
+    cfg = EngineConfig(n_lights=1, normal_source="direct", power_addr_bits=4, vector_bits=8, interp_frac_bits=8,
+                       normal_bits=8, color_bits=6, intensity_frac_bits=8, power_data_bits=6, k_bits=6, **BOTH)
+    verilog_path, _ = generate_verilog(cfg, tmp_path)
     result = run_synth(verilog_path)
     assert result.ok, result.output[-3000:]
     assert result.cells["total"] > 1000

@@ -93,10 +93,9 @@ def test_cli_writes_both_files(tmp_path, capsys):
     assert printed == [str(tmp_path / "out" / f"{MODULE_NAME}.v"), str(tmp_path / "out" / "ports.json")]
 
 
-def test_cli_reports_an_unsupported_configuration_in_one_line(tmp_path, capsys):
-    config = tmp_path / "interp.toml"
-    config.write_text('light_vector = "interpolated"\n')
+def test_cli_reports_a_bad_configuration_in_one_line(tmp_path, capsys):
+    config = tmp_path / "bad.toml"
+    config.write_text("n_lights = 9\n")
     assert main(["verilog", "--config", str(config), "-o", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip()
-    assert err == (f"gbump verilog: error: {config}: EngineConfig.light_vector must be 'constant' "
-                   f"for the RTL, not 'interpolated'")
+    assert err == f"gbump verilog: error: {config}: key 'n_lights': must be an integer between 1 and 8, not 9"

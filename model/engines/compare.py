@@ -20,7 +20,7 @@ from . import ENGINES, FragmentAttributes, render_engine
 from .gouraud import NAME as GOURAUD, TITLE as GOURAUD_TITLE, gouraud_ops
 from .ops import Ops
 
-__all__ = ["EngineRow", "Comparison", "compare_engines", "format_table"]
+__all__ = ["EngineRow", "Comparison", "compare_engines", "format_table", "ops_table", "ops_breakdown"]
 
 
 @dataclass
@@ -117,3 +117,30 @@ def format_table(comparison: Comparison) -> str:
             f"| {_short(ops.per_fragment)} | {_short(ops.per_light)} | {_short(ops.total(n))} "
             f"| {ops.total(n).interp} | {row.other_lights} |")
     return "\n".join(lines) + "\n"
+
+
+def ops_table(cfg=None) -> str:
+    """Every engine's documented cost (the Gouraud engine's for ``cfg``, default the paper's) as markdown."""
+    from ..config import EngineConfig
+
+    lines = ["| engine | per fragment | per fragment and light | other lights | outside the fragment loop |",
+             "|---|---|---|---|---|"]
+    paper = gouraud_ops(cfg or EngineConfig())
+    lines.append(f"| {GOURAUD} | {paper.per_fragment.text()} | {paper.per_light.text()} | gouraud "
+                 f"| per triangle: L, H in bump space |")
+    for engine in ENGINES.values():
+        lines.append(f"| {engine.name} | {engine.ops.per_fragment.text()} | {engine.ops.per_light.text()} "
+                     f"| {engine.other_lights} | {engine.state} |")
+    return "\n".join(lines) + "\n"
+
+
+def ops_breakdown(cfg=None) -> str:
+    """Each engine's cost term by term, one markdown list item per engine."""
+    from ..config import EngineConfig
+
+    def terms(items):
+        return "; ".join(f"{label} ({count.text()})" for label, count in items) or "nothing"
+
+    entries = [(GOURAUD, gouraud_ops(cfg or EngineConfig()))] + [(e.name, e.ops) for e in ENGINES.values()]
+    return "".join(f"- **{name}**: per fragment: {terms(ops.fragment_terms)}. "
+                   f"Per fragment and light: {terms(ops.light_terms)}.\n" for name, ops in entries)
