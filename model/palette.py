@@ -44,12 +44,13 @@ class Palette:
     max_error_deg: float
 
 
-def encode_normals(palette_normals, normals, chunk: int = 1 << 16):
+def encode_normals(palette_normals, normals, chunk: int = 1 << 14):
     """Index of the nearest palette orientation (largest dot product) of each normal."""
     flat = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
+    centres = np.asarray(palette_normals, dtype=np.float64).T
     out = np.empty(len(flat), dtype=np.int64)
     for start in range(0, len(flat), chunk):
-        out[start:start + chunk] = np.argmax(flat[start:start + chunk] @ palette_normals.T, axis=1)
+        out[start:start + chunk] = np.argmax(flat[start:start + chunk] @ centres, axis=1)
     return out.reshape(np.shape(normals)[:-1])
 
 
@@ -85,11 +86,23 @@ def build_palette(cfg: EngineConfig, normal_map, iterations: int = 24, seed: int
     )
 
 
+_CLUSTER_POINTS = 1 << 14  # k-means runs on at most this many distinct normals
+
+
 def _spherical_kmeans(points, weights, k, keep_flat, iterations, seed):
     rng = np.random.default_rng(seed)
+    if len(points) > _CLUSTER_POINTS:
+        # A weighted sample is enough to place the centres; every normal of the
+        # map is still encoded against them exactly (``encode_normals``).
+        pick = rng.choice(len(points), _CLUSTER_POINTS, replace=False, p=weights / weights.sum())
+        points, weights = points[pick], weights[pick]
     centres = _kmeans_pp(points, weights, k, keep_flat, rng)
+    previous = None
     for _ in range(iterations):
         label = encode_normals(centres, points)
+        if previous is not None and np.array_equal(label, previous):
+            break
+        previous = label
         sums = np.zeros_like(centres)
         np.add.at(sums, label, points * weights[:, None])
         norms = np.linalg.norm(sums, axis=1)
@@ -98,8 +111,6 @@ def _spherical_kmeans(points, weights, k, keep_flat, iterations, seed):
         sums[empty] = centres[empty]
         if keep_flat:
             sums[0] = _UNPERTURBED
-        if np.allclose(sums, centres):
-            break
         centres = sums
     return centres
 
