@@ -42,13 +42,15 @@ def add_arguments(parser):
                         help="a small sweep (3 configurations, 2 scenes, small frames): about a minute")
     parser.add_argument("--points", metavar="NAMES",
                         help="comma-separated configurations of the sweep to run (default: all of it)")
-    parser.add_argument("--scenes", metavar="NAMES", help="comma-separated scenes (default: the paper's six)")
+    parser.add_argument("--scenes", metavar="NAMES",
+                        help="comma-separated built-in scenes or scene files (default: the paper's six; quick: two)")
     parser.add_argument("--size", type=parse_size, metavar="WxH", help="frame size (default 320x240, quick 96x72)")
-    parser.add_argument("--repeat", type=_count, help="timed renders per measurement, median (default 3, quick 1)")
+    parser.add_argument("--repeat", type=_count, metavar="N",
+                        help="timed renders per measurement, median (default 3, quick 1)")
     parser.add_argument("--clock-mhz", type=_positive, default=100.0, metavar="MHZ",
                         help="nominal clock for the RTL's frame time (default 100)")
     parser.add_argument("--peer-size", type=_count, metavar="N",
-                        help="llvmpipe comparison frame, N x N (default 1024, quick 256)")
+                        help="llvmpipe comparison frame, N x N (default 1024, quick 512)")
     parser.add_argument("--no-peer", action="store_true", help="leave out the llvmpipe comparison")
     parser.add_argument("--no-gates", action="store_true", help="leave out the gate counts")
     parser.add_argument("--no-rtl", action="store_true", help="leave out the Verilator co-simulation")
@@ -74,7 +76,7 @@ def run(args) -> int:
         points=points, scenes=scenes, size=args.size or ((96, 72) if args.quick else (320, 240)),
         out=Path(args.out), sweep=sweep, repeat=args.repeat or (1 if args.quick else 3),
         clock_mhz=args.clock_mhz, rtl=not args.no_rtl, gates=not args.no_gates, peer=not args.no_peer,
-        peer_size=args.peer_size or (256 if args.quick else 1024), peer_frames=2 if args.quick else 3,
+        peer_size=args.peer_size or (512 if args.quick else 1024), peer_frames=2 if args.quick else 3,
         fast_path_repeat=3 if args.quick else 5, jobs=args.jobs, command=_command(args),
         progress=_progress if sys.stderr.isatty() else None)
     report = run_bench(options)

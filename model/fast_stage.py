@@ -115,6 +115,8 @@ class _Slot:
     def live(self, name):
         """Indices (into the slot's fragments) whose colour is not black, or None for all of them."""
         per_triangle = np.any(self.tri[name][self.i] != 0, axis=0)
+        if not len(self.t) or per_triangle[self.t[0]:self.t[-1] + 1].all():
+            return None  # fragments are ordered by triangle: no black one in the chunk's range
         live = per_triangle.take(self.t)
         if self.mask is not None:
             live &= self.mask

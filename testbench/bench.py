@@ -166,7 +166,7 @@ def _write(options, report, skip_rows) -> None:
     write_csv(out / "skips.csv", skip_rows)
     if any("ge" in s for s in report["summaries"]):
         plot_fronts(out / "pareto_gates.png", report["summaries"], "ge", "gate equivalents (NAND2)")
-    plot_fronts(out / "pareto_time.png", report["summaries"], "model_ms", "model render time, ms (summed over scenes)")
+    plot_fronts(out / "pareto_time.png", report["summaries"], "model_ms", "model render time per frame, ms (mean over scenes)")
     text = markdown(report["meta"], report["summaries"], report["rows"], report["fronts"], skip_rows,
                     report["fast_paths"], report["peer"])
     (out / "bench.md").write_text(text)

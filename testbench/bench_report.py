@@ -2,7 +2,7 @@
 
 A configuration's summary pools its scenes: PSNR from the mean squared error
 over every pixel of every scene, the largest maximum error, the mean of the
-mean errors, summed times and cycles. A configuration is on a Pareto front
+mean errors, and times and cycles per frame, averaged over the scenes. A configuration is on a Pareto front
 when no other one is at least as good in both quantities and better in one;
 the fronts are drawn against gate equivalents and against model time, for the
 error against ``float`` (quantization) and against ``ideal`` (algorithm).
@@ -56,7 +56,7 @@ def summarize(rows) -> list[dict]:
         for key in ("model_ms", "model_ms_no_skip", "fragment_ms", "fragment_ms_no_skip", "light_cycles",
                     "light_cycles_no_skip", "rtl_cycles", "rtl_cycles_no_skip", "frame_us", "cosim_s"):
             if key in first:
-                summary[key] = sum(r[key] for r in g)
+                summary[key] = sum(r[key] for r in g) / len(g)
         summary["equal"] = all(r["model_equal"] and r.get("rtl_equal", True) for r in g)
         for key in ("ge", "ram_bits"):
             if key in first:
@@ -103,27 +103,27 @@ def _table(head, lines):
 def markdown(meta: dict, summaries, rows, fronts, skip_rows, fast_paths, peer) -> str:
     """The benchmark's report (``bench.md``)."""
     clock = meta["clock_mhz"]
-    parts = [f"# `gbump bench` ({meta['sweep']})\n",
+    parts = [f"# `gbump bench` ({meta['sweep']})\n\n",
              f"`{meta['command']}`: {len(summaries)} configurations × {len(meta['scenes'])} scenes "
              f"({', '.join(meta['scenes'])}) at {meta['size'][0]}×{meta['size'][1]}, "
              f"{meta['repeat']} timed run(s) each; RTL on Verilator; frame time at a nominal {clock:g} MHz clock; "
-             f"total {meta['seconds']:.0f} s.\n",
+             f"total {meta['seconds']:.0f} s.\n\n",
              "Errors in 8-bit LSBs against `float` (quantization) and `ideal` (the algorithm), pooled over the "
-             "scenes; times and cycles summed over the scenes, skipping on.\n"]
+             "scenes; times and cycles per frame, the mean over the scenes, skipping on.\n\n"]
     head = ["configuration", "normals", "filter", "nb", "vb", "cb", "table", "entry",
             "PSNR float", "max float", "mean float", "PSNR ideal", "mean ideal",
-            "model ms", "RTL cycles", f"µs @ {clock:g} MHz", "cosim s", "GE", "bit-exact"]
+            "model ms", "RTL cycles", f"µs @ {clock:g} MHz", "cosim s", "GE", "bit-exact, in bound"]
     lines = []
     for s in summaries:
         lines.append([s["point"], s["normal_source"], s["bump_filter"], str(s["normal_bits"]),
                       str(s["vector_bits"]), str(s["color_bits"]), str(1 << s["power_addr_bits"]),
                       str(s["power_data_bits"]), _num(s["psnr_float"]), _num(s["max_float"]),
                       _num(s["mean_float"], 3), _num(s["psnr_ideal"]), _num(s["mean_ideal"], 3),
-                      _num(s["model_ms"], 1), _num(s.get("rtl_cycles", "—")), _num(s.get("frame_us", "—"), 1),
+                      _num(s["model_ms"], 1), _num(s.get("rtl_cycles", "—"), 0), _num(s.get("frame_us", "—"), 1),
                       _num(s.get("cosim_s", "—"), 3), _num(s.get("ge", "—"), 0),
                       _num(s["equal"] and s["within_bound"])])
     parts.append(_table(head, lines))
-    parts.append("\n## Pareto fronts\n")
+    parts.append("\n## Pareto fronts\n\n")
     for name, members in fronts.items():
         parts.append(f"- {name}: " + (", ".join(f"`{m}`" for m in members) or "(no data)") + "\n")
     if skip_rows:
@@ -194,9 +194,13 @@ def plot_fronts(path, summaries, cost: str, cost_label: str) -> None:
         for s in front:
             ax.annotate(s["point"], (s[cost], s[error]), textcoords="offset points", xytext=(4, 4), fontsize=8)
         ax.set_xlabel(cost_label)
+        if cost == "ge":
+            ax.axvspan(10_000, 25_000, color="tab:green", alpha=0.08, label="the paper's 10,000–25,000 GE")
+            ax.legend(loc="upper right", fontsize=8)
         ax.set_ylabel("mean absolute error, 8-bit LSB")
         ax.set_title(f"error {label}")
-        ax.set_yscale("log")
+        if all(s[error] > 0 for s in usable):
+            ax.set_yscale("log")
         ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(Path(path), dpi=110)

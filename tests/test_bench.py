@@ -1,0 +1,106 @@
+"""``gbump bench``: the measurements, the outputs, the Pareto fronts, the peer."""
+
+import csv
+import json
+import math
+
+import pytest
+
+from cosim_testing import MINIMAL, verilator
+from gbump.__main__ import main
+from gbump.testbench.bench import BenchOptions, peer_comparison, run_bench
+from gbump.testbench.bench_points import FULL, QUICK, BenchPoint, point_scene
+from gbump.testbench.bench_report import pareto_front, pooled_psnr, summarize
+from gbump.model.errors import ConfigError
+from gbump.model.scene import load_scene
+
+
+def test_a_quick_bench_point_measures_error_time_cycles_and_skips(tmp_path, capsys):
+    verilator("default")
+    out = tmp_path / "bench"
+    argv = ["bench", "--quick", "--points", "default", "--scenes", "teapot-mexican-hat", "--size", "40x30",
+            "--no-gates", "--no-peer", "-o", str(out)]
+    assert main(argv) == 0
+    assert "| default | palette | nearest |" in capsys.readouterr().out
+    assert {p.name for p in out.iterdir()} >= {"bench.csv", "summary.csv", "skips.csv", "bench.md", "bench.json",
+                                              "pareto_time.png"}
+    rows = list(csv.DictReader(open(out / "bench.csv")))
+    assert len(rows) == 1
+    row = json.loads((out / "bench.json").read_text())["rows"][0]
+    assert row["model_equal"] and row["rtl_equal"] and row["fragments_out"] == row["fragments"] > 100
+    assert 0 < row["mean_float"] <= row["max_float"] <= row["bound_float"]
+    assert row["mean_ideal"] > row["mean_float"]   # the algorithm costs more than the quantization
+    # Every fragment-light cycle the culling saved is a clock cycle the RTL did not spend.
+    saved = row["light_cycles_no_skip"] - row["light_cycles"]
+    assert saved > 0 and row["rtl_cycles_no_skip"] - row["rtl_cycles"] == saved
+    assert row["frame_us"] == pytest.approx(row["rtl_cycles"] / 100)
+    assert row["ops_saved_enabled_only"] > 0
+    text = (out / "bench.md").read_text()
+    assert "## What skipping saves" in text and "## The fragment stage's shortcuts" in text
+    assert "gbump bench --quick --points default" in text
+
+
+@pytest.mark.xdist_group("bench-gates")
+def test_a_bench_with_gate_counts_draws_its_fronts(tmp_path):
+    verilator("minimal")
+    point = BenchPoint("minimal", MINIMAL)
+    options = BenchOptions(points=(point,), scenes=("flat-artifact",), size=(24, 18), out=tmp_path, sweep="test",
+                           peer=False, fast_path_repeat=1)
+    report = run_bench(options)
+    summary = report["summaries"][0]
+    assert summary["ge"] > 1000 and summary["equal"] and summary["within_bound"]
+    assert all(members == ["minimal"] for members in report["fronts"].values())
+    assert (tmp_path / "pareto_gates.png").stat().st_size > 10_000
+
+
+def test_pareto_fronts_keep_what_nothing_beats():
+    items = [{"point": "a", "ge": 10, "err": 5.0}, {"point": "b", "ge": 20, "err": 1.0},
+             {"point": "c", "ge": 15, "err": 6.0}, {"point": "d", "ge": 20, "err": 0.5},
+             {"point": "e", "ge": 10, "err": 5.0}, {"point": "f", "ge": 30, "err": 0.5}]
+    assert [s["point"] for s in pareto_front(items, "ge", "err")] == ["a", "e", "d"]
+    assert pareto_front([{"point": "x", "ge": 1}], "ge", "err") == []
+
+
+def test_summaries_pool_the_scenes():
+    row = {"point": "p", "normal_source": "palette", "bump_filter": "nearest", "normal_bits": 10, "vector_bits": 16,
+           "color_bits": 8, "power_addr_bits": 8, "power_data_bits": 9, "model_ms": 2.0, "model_equal": True,
+           "bound_float": 9.0}
+    rows = [dict(row, psnr_float=40.0, max_float=3.0, mean_float=0.2, psnr_ideal=30.0, max_ideal=9.0, mean_ideal=1.0),
+            dict(row, psnr_float=math.inf, max_float=0.0, mean_float=0.0, psnr_ideal=30.0, max_ideal=4.0,
+                 mean_ideal=3.0)]
+    (s,) = summarize(rows)
+    assert s["psnr_float"] == pytest.approx(40 + 10 * math.log10(2))   # half the pixels error-free
+    assert s["psnr_ideal"] == pytest.approx(30.0) and s["max_ideal"] == 9.0 and s["mean_ideal"] == 2.0
+    assert s["model_ms"] == 2.0 and s["within_bound"] and s["equal"]
+    assert pooled_psnr([math.inf, math.inf]) == math.inf
+
+
+def test_the_sweeps_hold_what_the_issue_asks_for():
+    names = [p.name for p in FULL]
+    assert len(set(names)) == len(names) and {p.name for p in QUICK} <= set(names)
+    varied = {field for p in FULL for field in ("normal_bits", "vector_bits", "color_bits", "power_addr_bits",
+                                                 "power_data_bits", "normal_source")
+              if getattr(p.cfg, field) != getattr(FULL[0].cfg, field)}
+    assert varied == {"normal_bits", "vector_bits", "color_bits", "power_addr_bits", "power_data_bits",
+                      "normal_source"}
+    assert {p.bump_filter for p in FULL} == {"nearest", "bilinear"}
+    with pytest.raises(ConfigError, match="nearest bump filtering only"):
+        BenchPoint("bad", FULL[0].cfg, "bilinear")
+    scene = point_scene(load_scene("torus-spheres"), FULL[-1])
+    assert {obj.bump.filter for obj in scene.objects} == {"bilinear"}
+
+
+def test_unknown_points_and_scenes_exit_2(tmp_path, capsys):
+    assert main(["bench", "--points", "nope", "-o", str(tmp_path)]) == 2
+    assert "unknown bench point 'nope'" in capsys.readouterr().err
+    assert main(["bench", "--scenes", "no-such-scene", "-o", str(tmp_path)]) == 2
+    assert "unknown scene" in capsys.readouterr().err
+
+
+def test_the_peer_is_timed_in_the_same_run_or_says_why_not():
+    peer = peer_comparison(64, 1)
+    if "skipped" in peer:
+        assert "moderngl" in peer["skipped"] or "EGL" in peer["skipped"] or "peer" in peer["skipped"]
+    else:
+        assert len(peer["runs_ms"]) == 2 and peer["ratio"] == pytest.approx(peer["model"]["frame_ms"] / peer["peer_ms"])
+        assert peer["model"]["fragments"] > 0
