@@ -69,14 +69,15 @@ def run(args) -> int:
 
     sweep = "quick" if args.quick else "full"
     points = select_points(SWEEPS[sweep], _names(args.points))
+    label = f"{sweep} sweep" + (", selected configurations" if args.points else "")
     scenes = _names(args.scenes) or (QUICK_SCENES if args.quick else PAPER_SCENES)
     for name in scenes:
         load_scene(name)  # an unknown name stops here, before anything is built
     options = BenchOptions(
         points=points, scenes=scenes, size=args.size or ((96, 72) if args.quick else (320, 240)),
-        out=Path(args.out), sweep=sweep, repeat=args.repeat or (1 if args.quick else 3),
+        out=Path(args.out), sweep=label, repeat=args.repeat or (1 if args.quick else 3),
         clock_mhz=args.clock_mhz, rtl=not args.no_rtl, gates=not args.no_gates, peer=not args.no_peer,
-        peer_size=args.peer_size or (512 if args.quick else 1024), peer_frames=2 if args.quick else 3,
+        peer_size=args.peer_size or (512 if args.quick else 1024), peer_frames=2 if args.quick else 5,
         fast_path_repeat=3 if args.quick else 5, jobs=args.jobs, command=_command(args),
         progress=_progress if sys.stderr.isatty() else None)
     report = run_bench(options)

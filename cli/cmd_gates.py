@@ -38,7 +38,7 @@ def add_arguments(parser):
     parser.add_argument("--jobs", type=_jobs, default=2, metavar="N",
                         help="parallel Yosys processes (default 2)")
     parser.add_argument("--no-cache", action="store_true",
-                        help=f"synthesize even if a cached report exists (cache: {cache_dir()})")
+                        help=f"synthesize again even if a report is cached, and replace it (cache: {cache_dir()})")
 
 
 def run(args) -> int:
@@ -63,7 +63,7 @@ def _sweep(args, cfg):
     spec = load_sweep(args.sweep)
     configs = spec.configs(cfg)
     with Progress(f"sweep {spec.name} ({len(configs)} configurations)", len(configs)) as bar:
-        reports = run_sweep(configs, jobs=args.jobs, progress=bar.advance)
+        reports = run_sweep(configs, jobs=args.jobs, use_cache=not args.no_cache, progress=bar.advance)
     paths = write_outputs(spec, configs, reports, args.out, base=cfg)
     if args.json:
         print(json.dumps({"sweep": spec.name, "files": {k: str(v) for k, v in paths.items()},

@@ -110,7 +110,11 @@ class _Slot:
 
     def dot(self, name):
         v, b = self.vector(name), self.normals
-        return b[0] * v[0] + b[1] * v[1] + b[2] * v[2]
+        out = b[0] * v[0]
+        part = b[1] * v[1]
+        out += part
+        out += np.multiply(b[2], v[2], out=part)
+        return out
 
     def live(self, name):
         """Indices (into the slot's fragments) whose colour is not black, or None for all of them."""
@@ -137,7 +141,7 @@ class _Slot:
         modulated = _modulate(self.cfg, intensity, k, unit_k)
         if mask is not None:
             modulated = modulated * mask
-        term = modulated * colour
+        term = np.multiply(colour, modulated, out=colour)   # the gathered colour is ours to overwrite
         rows = self.rows if live is None else (live if self.rows is None else self.rows[live])
         if rows is None:
             acc += term
@@ -195,9 +199,11 @@ def _chunk(stream, tri, frags, stats, paths):
             live = slot.live("specular_color") if black else None
             if _wanted(live, stats):
                 addr = power_address(cfg, slot.dot("half"), slot.counted, stats)
-                table_of = slot.tri["power_table"].take(slot.t)
+                # One table: a plain 1-D gather instead of a 2-D one.
+                table_of = slot.tri["power_table"].take(slot.t) if len(tables) > 1 else 0
                 if live is not None:
-                    addr, table_of = addr[live], table_of[live]
+                    addr = addr[live]
+                    table_of = table_of if len(tables) == 1 else table_of[live]
                 slot.add_term(acc_s, specular_intensity(cfg, tables, table_of, addr), "specular_color", live, unit_k)
     if stats is not None:
         stats["fragments"] += len(frags)
@@ -220,10 +226,12 @@ def unperturbed_fragments(stream: FragmentStream) -> np.ndarray:
 
 def fragments_per_triangle(stream: FragmentStream, skipped=None):
     """(T,) fragments of each triangle that blend, and (T,) those ``skip_unperturbed`` passes unlit."""
-    t = stream.fragments["triangle"]
+    t = np.ascontiguousarray(stream.fragments["triangle"])
     if skipped is None:
         skipped = unperturbed_fragments(stream)
     total = np.bincount(t, minlength=len(stream.triangles))
+    if not skipped.any():
+        return total, np.zeros_like(total)
     passed = np.bincount(t[skipped], minlength=len(stream.triangles))
     return total - passed, passed
 

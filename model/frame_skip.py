@@ -9,9 +9,11 @@ the cone of the normals the fragment stage can see there:
 - direct mode: the map's float normals, with the slack of their quantization
   (``fragment_error_bound(cfg, 1).normal``). Bilinear filtering blends four
   neighbours and renormalizes: the result stays in the cone of the footprint
-  widened by one texel (the cone is convex), its code within the slack.
+  widened by one texel (a cone narrower than a half-space is convex), its
+  code within the slack.
 
-A triangle gathers the cones of the tiles its UV footprint covers. With
+A triangle gathers the cones of the tiles its UV footprint covers; triangles
+whose every light provably keeps a diffuse term skip the test. With
 ``skip_unperturbed``, texels whose code is the unperturbed one are left out
 (their fragments get no blend whatever the enables say), and a triangle that
 can sample nothing else gets every light disabled. Only the paper's constant
@@ -113,12 +115,16 @@ def triangle_footprints(prepared, triangles, cones: MapCones):
             np.maximum(np.maximum(corners[0], corners[1]), corners[2]))
 
 
+def _distinct(sorted_values):
+    """The distinct values of a non-decreasing array (its runs), without a sort or a hash."""
+    if not len(sorted_values):
+        return sorted_values
+    return sorted_values[np.concatenate([[True], sorted_values[1:] != sorted_values[:-1]])]
+
+
 def _stream_sources(frame):
     """The input triangle of each of the stream's triangles (runs of ``frame.source``)."""
-    source = frame.source
-    if not len(source):
-        return source
-    return source[np.concatenate([[True], source[1:] != source[:-1]])]
+    return _distinct(frame.source)
 
 
 def cull_frame_lights(frame, stream: FragmentStream):
@@ -133,18 +139,22 @@ def cull_frame_lights(frame, stream: FragmentStream):
         return stream, {"applied": False, "reason": "interpolated light or half vectors vary over a triangle"}
     used = _stream_sources(frame)
     objects = prepared.geometry.triangle_object[used]
-    cos = np.ones(len(used))
-    length = np.zeros(len(used))
-    for k in np.unique(objects):
-        sel = np.flatnonzero(objects == k)
-        cones = map_cones(prepared, int(k))
-        lo, hi = triangle_footprints(prepared, used[sel], cones)
+    maps = {int(k): map_cones(prepared, int(k)) for k in np.unique(objects)}
+    test = np.flatnonzero(_candidates(cfg, stream.triangles, objects, maps))
+    cos = np.ones(len(test))
+    length = np.zeros(len(test))
+    for k, cones in maps.items():
+        sel = np.flatnonzero(objects[test] == k)
+        lo, hi = triangle_footprints(prepared, used[test[sel]], cones)
         cos[sel], length[sel] = triangle_cones(cones.cos, cones.length, lo, hi, cones.size, cones.tile)
     slack = 0.0 if cfg.normal_source == "palette" else fragment_error_bound(cfg, 1.0).normal
-    tri, report = cull_lights(cfg, stream.triangles, stream.power_tables, cos, length, slack)
+    tested, _ = cull_lights(cfg, stream.triangles[test], stream.power_tables, cos, length, slack)
     # Nothing but skipped (unperturbed) texels under the footprint: no fragment of it blends.
-    blank = cfg.skip_unperturbed & (length == 0) & (cos >= 1.0)
+    blank = np.zeros(len(used), bool)
+    blank[test] = cfg.skip_unperturbed & (length == 0) & (cos >= 1.0)
     before = stream.triangles["enable"]
+    tri = stream.triangles.copy()
+    tri["enable"][test] = tested["enable"]
     tri["enable"][blank] = 0
     disabled = np.bitwise_count(before) - np.bitwise_count(tri["enable"])
     culled = FragmentStream(cfg, tri, stream.fragments, stream.power_tables, stream.palette)
@@ -157,6 +167,31 @@ def cull_frame_lights(frame, stream: FragmentStream):
     }
 
 
+def _candidates(cfg, triangles, objects, maps) -> np.ndarray:
+    """(T,) the triangles with a light slot the cone test could disable.
+
+    The others keep every light, without the test: a cone's bound of B·L is
+    at least ``|B|max · L_z`` (the angle to L cannot shrink below L's own
+    tilt), and ``|B|max`` at least the shortest tile length of the map, so a
+    light with a colour and a k whose ``L_z`` times that length reaches half an
+    intensity LSB keeps a diffuse term. (A map with a tile of skipped texels
+    has shortest length 0: every triangle on it is tested.)
+    """
+    n = cfg.n_lights
+    enabled = ((triangles["enable"][:, None].astype(np.int64) >> np.arange(n)) & 1) == 1
+    if not cfg.diffuse_unit:
+        return enabled.any(axis=1)
+    shortest_of = np.zeros(int(objects.max(initial=0)) + 1)
+    for k, cones in maps.items():
+        shortest_of[k] = cones.length.min()
+    shortest = shortest_of[objects]
+    lit_z = decode_signed(triangles["light"][..., 2], cfg.vector_bits)
+    threshold = 2.0 ** -(cfg.intensity_frac_bits + 1) * (1 + 1e-6)
+    keeps = ((triangles["k"] > 0) & np.any(triangles["diffuse_color"] != 0, axis=-1)
+             & (lit_z * shortest[:, None] >= threshold))
+    return np.any(enabled & ~keeps, axis=1)
+
+
 def light_cycles(stream: FragmentStream, counts=None) -> int:
     """The light loop's cycles for the stream: one per enabled light of each fragment that
     blends, one for a fragment with none or one that ``skip_unperturbed`` passes.
@@ -167,8 +202,9 @@ def light_cycles(stream: FragmentStream, counts=None) -> int:
 
 
 def _overlaps(coords, half, pixels):
-    """Pieces whose range of doubled sub-pixel ``coords`` (S, 3) spans the centre of some pixel
-    row or column in 0 .. pixels-1 (pixel p's centre is at (2p + 1)·half), or lies between two."""
+    """Pieces whose range of doubled sub-pixel ``coords`` (S, 3) reaches into the viewport along
+    one axis: some pixel centre of 0 .. pixels-1 (pixel p's at (2p + 1)·half) is at or beyond
+    its near end and some at or before its far end (a sliver between two centres counts)."""
     step = 2 * half
     last = (coords.max(axis=1) - half) // step           # the last centre at or before the far end
     first = -((half - coords.min(axis=1)) // step)       # the first centre at or after the near end
@@ -181,8 +217,8 @@ def _triangle_counts(frame) -> dict:
     ones cover no pixel centre or lose every depth test."""
     s, setup = frame.stats, frame.setup
     width, height = frame.size
-    on_screen = np.unique(setup.source[_overlaps(setup.x, setup.half, width) & _overlaps(setup.y, setup.half, height)])
-    pieces = np.unique(setup.source)
+    on_screen = _distinct(setup.source[_overlaps(setup.x, setup.half, width) & _overlaps(setup.y, setup.half, height)])
+    pieces = _distinct(setup.source)
     drawn = int(s["drawn"])
     return {
         "input": int(s["triangles"]),

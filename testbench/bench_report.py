@@ -94,6 +94,10 @@ def _num(value, digits=2):
     return str(value)
 
 
+def _count(n, noun):
+    return f"{n} {noun}" + ("" if n == 1 else "s")
+
+
 def _table(head, lines):
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     out += ["| " + " | ".join(cells) + " |" for cells in lines]
@@ -104,7 +108,7 @@ def markdown(meta: dict, summaries, rows, fronts, skip_rows, fast_paths, peer) -
     """The benchmark's report (``bench.md``)."""
     clock = meta["clock_mhz"]
     parts = [f"# `gbump bench` ({meta['sweep']})\n\n",
-             f"`{meta['command']}`: {len(summaries)} configurations × {len(meta['scenes'])} scenes "
+             f"`{meta['command']}`: {_count(len(summaries), 'configuration')} × {_count(len(meta['scenes']), 'scene')} "
              f"({', '.join(meta['scenes'])}) at {meta['size'][0]}×{meta['size'][1]}, "
              f"{meta['repeat']} timed run(s) each; RTL on Verilator; frame time at a nominal {clock:g} MHz clock; "
              f"total {meta['seconds']:.0f} s.\n\n",
@@ -190,13 +194,16 @@ def plot_fronts(path, summaries, cost: str, cost_label: str) -> None:
         usable = [s for s in summaries if cost in s]
         ax.scatter([s[cost] for s in usable], [s[error] for s in usable], color="0.6", s=18)
         front = pareto_front(usable, cost, error)
-        ax.plot([s[cost] for s in front], [s[error] for s in front], "o-", color="tab:red")
-        for s in front:
-            ax.annotate(s["point"], (s[cost], s[error]), textcoords="offset points", xytext=(4, 4), fontsize=8)
+        ax.plot([s[cost] for s in front], [s[error] for s in front], "o-", color="tab:red", label="Pareto front")
+        for j, s in enumerate(front):
+            # Alternate above and below: neighbours on a front are often close.
+            ax.annotate(s["point"], (s[cost], s[error]), textcoords="offset points",
+                        xytext=(4, 6 if j % 2 == 0 else -12), fontsize=8)
         ax.set_xlabel(cost_label)
         if cost == "ge":
-            ax.axvspan(10_000, 25_000, color="tab:green", alpha=0.08, label="the paper's 10,000–25,000 GE")
-            ax.legend(loc="upper right", fontsize=8)
+            ax.axvline(25_000, color="tab:green", linestyle="--", linewidth=1,
+                       label="the paper's upper figure, 25,000 GE")
+        ax.legend(loc="lower left", fontsize=8)
         ax.set_ylabel("mean absolute error, 8-bit LSB")
         ax.set_title(f"error {label}")
         if all(s[error] > 0 for s in usable):

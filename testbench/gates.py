@@ -50,7 +50,9 @@ def gate_report(cfg: EngineConfig, *, flows=FLOWS, jobs: int = 1, use_cache: boo
     """Synthesize ``FragmentPipeline(cfg)`` (hdl/top.py), or return its cached report.
 
     ``flows`` may name a subset of :data:`FLOWS` (a cached report of every flow
-    serves it too). ``progress``, if given, is called with each finished flow's name.
+    serves it too). With ``use_cache`` false the design is synthesized again and
+    the new report replaces the cached one. ``progress``, if given, is called
+    with each finished flow's name.
     """
     from gbump.hdl.top import FragmentPipeline
     from gbump.hdl.verilog import MODULE_NAME
@@ -68,8 +70,7 @@ def gate_report(cfg: EngineConfig, *, flows=FLOWS, jobs: int = 1, use_cache: boo
     report = synthesize_design(design, flows=flows, jobs=jobs, progress=progress)
     report.config = {name: getattr(cfg, name) for name in cfg.field_docs()}
     report.config_digest = cfg.digest()
-    if use_cache:
-        _store(paths[-1], report)
+    _store(paths[-1], report)
     return report
 
 
@@ -112,9 +113,9 @@ def _check_flows(flows):
 # --- weighing the netlists ---------------------------------------------------------------------
 
 def _assemble(design, kept, top_label, runs, seconds):
-    any_run = next(iter(runs.values()))
-    report = GateReport(top=design.top, rtl_digest=design.digest, yosys_version=any_run["version"],
-                        yosys_package=yosys_package_version(), flows=list(runs), seconds=seconds,
+    flows = [f for f in FLOWS if f in runs]  # canonical order, not the order they finished in
+    report = GateReport(top=design.top, rtl_digest=design.digest, yosys_version=runs[flows[0]]["version"],
+                        yosys_package=yosys_package_version(), flows=flows, seconds=seconds,
                         warnings=sorted({w for run in runs.values() for w in run["warnings"]}))
     if "flat" in runs:
         flat = runs["flat"]
@@ -173,12 +174,12 @@ def _unit_rows(design, kept, top_label, ram_run, logic_run):
 def _instantiated(modules, top, kept):
     # Kept units still instantiated after synthesis: a unit whose every output went
     # unused loses its instance, though its empty module stays behind.
-    found, todo = [], [top]
-    while todo:
-        for cell in modules.get(todo.pop(), {}):
+    found, pending = [], [top]
+    while pending:
+        for cell in modules.get(pending.pop(), {}):
             if cell in kept and cell not in found:
                 found.append(cell)
-                todo.append(cell)
+                pending.append(cell)
     return sorted(found)
 
 

@@ -147,17 +147,24 @@ def _build(cfg, changes, source, section):
         raise ConfigError(f"{source}: {section} {where}: {e}") from None
 
 
-def _report(cfg):
-    return gate_report(cfg, jobs=1)
+def _report(cfg, use_cache):
+    return gate_report(cfg, jobs=1, use_cache=use_cache)
 
 
-def run_sweep(configs, *, jobs: int = 2, progress=None) -> list:
-    """Gate reports of ``configs`` (in their order), ``jobs`` configurations at a time."""
+def run_sweep(configs, *, jobs: int = 2, use_cache: bool = True, progress=None) -> list:
+    """Gate reports of ``configs`` (in their order), ``jobs`` configurations at a time.
+
+    The first failure stops the sweep: configurations not yet started are dropped.
+    """
     reports = [None] * len(configs)
     with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
-        futures = {pool.submit(_report, cfg): i for i, cfg in enumerate(configs)}
-        for future in as_completed(futures):
-            reports[futures[future]] = future.result()
-            if progress is not None:
-                progress()
+        futures = {pool.submit(_report, cfg, use_cache): i for i, cfg in enumerate(configs)}
+        try:
+            for future in as_completed(futures):
+                reports[futures[future]] = future.result()
+                if progress is not None:
+                    progress()
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
     return reports

@@ -12,9 +12,9 @@ from gbump.model.config import EngineConfig
 from gbump.model.errors import ConfigError
 from gbump.testbench.gates import (CELL_TRANSISTORS, FLOWS, GLUE, SynthesisError, cell_ge, gate_report,
                                    synthesize)
-from gbump.testbench.gates_sweep import PAPER_SWEEP, parse_sweep
+from gbump.testbench.gates_sweep import ACCURACY_SWEEP, PAPER_SWEEP, parse_sweep
 
-# One worker runs every test here, so that the session's synthesis cache is shared.
+# One worker runs every test here, so that the synthesis cache of the module fixtures is shared.
 pytestmark = pytest.mark.xdist_group("gates")
 
 # A small engine: the same units as the paper's, narrow enough to synthesize in seconds.
@@ -127,7 +127,7 @@ def test_unknown_flow_is_rejected():
 
 # --- the engine ------------------------------------------------------------------------------------
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def gate_cache(tmp_path_factory):
     with pytest.MonkeyPatch.context() as mp:
         root = tmp_path_factory.mktemp("gbump-cache")
@@ -135,7 +135,7 @@ def gate_cache(tmp_path_factory):
         yield root
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def engine_reports(gate_cache):
     """Flat figures of the small engine and of one change each; per-unit ones of the small engine."""
     return {
@@ -247,4 +247,5 @@ def test_sweep_points_each_and_grid():
     paper = PAPER_SWEEP.configs()
     assert len(paper) == len({c.digest() for c in paper}) == 15
     assert {c.n_lights for c in paper} == {1, 2, 3, 4} and {c.power_entries for c in paper} == {64, 128, 256, 512, 1024}
-
+    accuracy = ACCURACY_SWEEP.configs()
+    assert len(accuracy) == 11 and all(c.n_lights in (1, 4) for c in accuracy)
