@@ -15,7 +15,7 @@ from amaranth.hdl import Cat, Mux, Value
 from gbump.model.config import EngineConfig
 
 __all__ = [
-    "round_shift", "mul_unorm", "at_most", "positive_part", "raw_dot", "diffuse_intensity",
+    "round_shift", "mul_unorm", "at_most", "positive_part", "raw_dot", "dot_value", "diffuse_intensity",
     "power_address", "specular_intensity", "saturate_k", "modulate_k", "sum_onto",
     "lit_colour", "final_colour", "interpolate_vector",
 ]
@@ -72,9 +72,19 @@ def raw_dot(normal, vector) -> Value:
     return normal[0] * vector[0] + normal[1] * vector[1] + normal[2] * vector[2]
 
 
+def dot_value(cfg: EngineConfig, dot) -> Value:
+    """The raw dot product rescaled to 1.0 = 2**dot_frac_bits: two shifted adders.
+
+    Codes carry 1.0 as ``2**(bits-1) - 1``; ``1 + 2**-(nb-1) + 2**-(vb-1)``
+    undoes that scale (``gbump.model.fragment.dot_value``). The shifts are
+    arithmetic, so the sign of the raw product is kept.
+    """
+    return dot + dot.shift_right(cfg.normal_bits - 1) + dot.shift_right(cfg.vector_bits - 1)
+
+
 def diffuse_intensity(cfg: EngineConfig, dot) -> Value:
-    """``fd = min(round(max(B·L, 0)), 1.0)`` in U1.f."""
-    fd = round_shift(positive_part(dot), cfg.dot_frac_bits - cfg.intensity_frac_bits)
+    """``fd = min(round(max(B·L, 0)), 1.0)`` in U1.f, from the raw dot product."""
+    fd = round_shift(positive_part(dot_value(cfg, dot)), cfg.dot_frac_bits - cfg.intensity_frac_bits)
     return at_most(fd, cfg.intensity_one)[:cfg.intensity_bits]
 
 
@@ -83,7 +93,7 @@ def power_address(cfg: EngineConfig, dot) -> Value:
 
     The product by ``2**a - 1`` is a shift and one subtractor.
     """
-    x = positive_part(dot)
+    x = positive_part(dot_value(cfg, dot))
     scaled = x.shift_left(cfg.power_addr_bits) - x
     last = cfg.power_entries - 1
     return at_most(round_shift(scaled.as_unsigned(), cfg.dot_frac_bits), last)[:cfg.power_addr_bits]

@@ -15,6 +15,7 @@ import math
 from dataclasses import asdict, dataclass
 
 from .config import EngineConfig
+from .fixedpoint import signed_scale
 from .power_table import check_shininess
 
 __all__ = ["StageBounds", "fragment_error_bound", "power_modulus", "dda_error_bound"]
@@ -75,17 +76,20 @@ def fragment_error_bound(cfg: EngineConfig, shininess: float, lights: int | None
     n = cfg.n_lights if lights is None else lights
     f = cfg.intensity_frac_bits
     half_color = 0.5 / cfg.color_max
-    # One component may saturate (1.0 has no code: one LSB short); then the other
-    # two are tiny and still round by half an LSB, hence sqrt(1 + 1/4 + 1/4) LSB.
-    normal = math.sqrt(6.0) * 2.0 ** -cfg.normal_bits
-    vector = math.sqrt(6.0) * 2.0 ** -cfg.vector_bits
+    # Each component rounds by at most half an LSB; ±1.0 are codes, so nothing
+    # saturates for a unit vector.
+    normal = math.sqrt(3.0) * 0.5 / signed_scale(cfg.normal_bits)
+    vector = math.sqrt(3.0) * 0.5 / signed_scale(cfg.vector_bits)
     if "interpolated" in (cfg.light_vector, cfg.half_vector):
         # Weights off by half an LSB each (the third takes up the other two's
         # error: 2 LSB in all) move a convex combination of unit vectors by at
         # most that much; the result then rounds by half an LSB per component.
         # Conservative for the vector that is not interpolated.
-        vector += 2.0 ** -(cfg.interp_frac_bits - 1) + math.sqrt(3.0) * 2.0 ** -cfg.vector_bits
-    dot = normal + vector + normal * vector
+        vector += 2.0 ** -(cfg.interp_frac_bits - 1) + math.sqrt(3.0) * 0.5 / signed_scale(cfg.vector_bits)
+    # ``dot_value``: the truncated series of 1/((1-a)(1-b)) and its two floors.
+    a, b = 2.0 ** -(cfg.normal_bits - 1), 2.0 ** -(cfg.vector_bits - 1)
+    rescale = (a * a + a * b + b * b) / ((1 - a) * (1 - b)) * (1 + normal) * (1 + vector) + 2.0 ** (1 - cfg.dot_frac_bits)
+    dot = normal + vector + normal * vector + rescale
     round_f = 2.0 ** -(f + 1) if cfg.dot_frac_bits > f else 0.0
     diffuse = dot + round_f
     delta_addr = 0.5 / (cfg.power_entries - 1)

@@ -71,8 +71,8 @@ class EngineConfig:
     n_lights: int = _int(1, 8, "bump-light slots in the light-loop controller")
     normal_source: str = _choice(NORMAL_SOURCES, "bump normals from a palette (8-bit index) or direct per fragment")
     palette_index_bits: int = _int(1, 8, "palette index width; the palette holds 2**bits normals")
-    normal_bits: int = _int(4, 18, "bump-normal component width, signed, 1.0 = 2**(bits-1)")
-    vector_bits: int = _int(4, 18, "light and half vector component width, signed, 1.0 = 2**(bits-1)")
+    normal_bits: int = _int(4, 18, "bump-normal component width, signed, 1.0 = 2**(bits-1) - 1")
+    vector_bits: int = _int(4, 18, "light and half vector component width, signed, 1.0 = 2**(bits-1) - 1")
     intensity_frac_bits: int = _int(4, 16, "fraction bits of the diffuse/specular intensities (U1.f)")
     power_addr_bits: int = _int(2, 12, "power-table address width; 2**bits entries")
     power_data_bits: int = _int(2, 17, "power-table entry width, unsigned, 1.0 = 2**(bits-1)")
@@ -113,7 +113,7 @@ class EngineConfig:
     # Derived widths: computed here once, so that no other file derives them.
     @property
     def normal_one(self) -> int:
-        """Code of 1.0 in a normal component (not itself representable: saturates to one less)."""
+        """``2**(normal_bits-1)``: one more than the code of 1.0, the bound of a component's codes."""
         return 1 << (self.normal_bits - 1)
 
     @property

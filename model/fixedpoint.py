@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["round_shift", "signed_code", "unorm_code", "mul_unorm", "decode_signed"]
+__all__ = ["round_shift", "signed_code", "signed_scale", "unorm_code", "mul_unorm", "decode_signed"]
 
 
 def round_shift(x, shift: int):
@@ -20,19 +20,25 @@ def round_shift(x, shift: int):
     return (x + (1 << (shift - 1))) >> shift
 
 
-def signed_code(values, bits: int):
-    """Quantize floats in [-1, 1] to signed codes with 1.0 = 2**(bits-1).
+def signed_scale(bits: int) -> int:
+    """The code of 1.0 in a signed vector component: ``2**(bits-1) - 1``."""
+    return (1 << (bits - 1)) - 1
 
-    Round half up, then saturate symmetrically to ±(2**(bits-1) - 1), so that
-    negation stays exact and 1.0 maps to the largest code (one LSB short).
+
+def signed_code(values, bits: int):
+    """Quantize floats in [-1, 1] to signed codes with 1.0 = 2**(bits-1) - 1.
+
+    Round half up; ±1.0 are exact codes, so a unit vector along an axis (the
+    unperturbed normal, a light straight overhead) loses nothing, and
+    negation stays exact. Values beyond ±1 saturate.
     """
-    one = 1 << (bits - 1)
+    one = signed_scale(bits)
     codes = np.floor(np.asarray(values, dtype=np.float64) * one + 0.5)
-    return np.clip(codes, -(one - 1), one - 1).astype(np.int64)
+    return np.clip(codes, -one, one).astype(np.int64)
 
 
 def decode_signed(codes, bits: int):
-    return np.asarray(codes, dtype=np.float64) / (1 << (bits - 1))
+    return np.asarray(codes, dtype=np.float64) / signed_scale(bits)
 
 
 def unorm_code(values, scale: int):

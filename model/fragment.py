@@ -24,7 +24,7 @@ from .records import FloatFragmentStream, FragmentStream, check_stream
 __all__ = [
     "fragment_stage_fixed", "fragment_stage_float", "fetch_normals", "raw_dot",
     "diffuse_intensity", "power_address", "specular_intensity", "modulate_k",
-    "combine_fixed", "unperturbed_mask", "light_enables", "interpolate_vector", "STAT_NAMES",
+    "combine_fixed", "unperturbed_mask", "dot_value", "light_enables", "interpolate_vector", "STAT_NAMES",
 ]
 
 # Counters of the events the fixed stage can report (coverage for the testbenches).
@@ -61,7 +61,7 @@ def unperturbed_mask(cfg: EngineConfig, normals):
 
 
 def raw_dot(normals, vectors):
-    """B·V as an exact integer with ``dot_frac_bits`` fraction bits, per fragment (N, 3)."""
+    """The exact product sum of the codes, per fragment (N, 3); ``dot_value`` scales it."""
     return _dot3(normals.T, vectors.T)
 
 
@@ -70,12 +70,25 @@ def _dot3(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
+def dot_value(cfg: EngineConfig, dot):
+    """The raw dot product rescaled to ``dot_frac_bits`` fraction bits of 1.0.
+
+    Codes carry 1.0 as ``2**(bits-1) - 1``, so the product of two codes is
+    ``B·V · (2**(nb-1) - 1)(2**(vb-1) - 1)``; multiplying by
+    ``1 + 2**-(nb-1) + 2**-(vb-1)`` (two shifted adds, arithmetic shifts)
+    turns that into ``B·V · 2**(nb+vb-2)`` up to a relative
+    ``2**-2(nb-1) + 2**-(nb+vb-2) + 2**-2(vb-1)``, always from below. The
+    sign is kept, so the clamps at 0 see the raw product's sign.
+    """
+    return dot + (dot >> (cfg.normal_bits - 1)) + (dot >> (cfg.vector_bits - 1))
+
+
 def diffuse_intensity(cfg: EngineConfig, dot, counted=None, stats=None):
-    """``fd = min(round(max(B·L, 0)), 1.0)`` in U1.f.
+    """``fd = min(round(max(B·L, 0)), 1.0)`` in U1.f, from the raw dot product.
 
     ``counted`` masks the fragments whose clamp events go into ``stats``.
     """
-    fd = round_shift(np.maximum(dot, 0), cfg.dot_frac_bits - cfg.intensity_frac_bits)
+    fd = round_shift(np.maximum(dot_value(cfg, dot), 0), cfg.dot_frac_bits - cfg.intensity_frac_bits)
     if stats is not None:
         _count(stats, "diffuse_clamp_zero", counted & (dot < 0))
         _count(stats, "diffuse_clamp_one", counted & (fd > cfg.intensity_one))
@@ -83,9 +96,10 @@ def diffuse_intensity(cfg: EngineConfig, dot, counted=None, stats=None):
 
 
 def power_address(cfg: EngineConfig, dot, counted=None, stats=None):
-    """Power-table address ``round(max(B·H, 0) · (2**a - 1))``, saturated to the last entry."""
+    """Power-table address ``round(max(B·H, 0) · (2**a - 1))`` from the raw dot product,
+    saturated to the last entry."""
     last = cfg.power_entries - 1
-    addr = round_shift(np.maximum(dot, 0) * last, cfg.dot_frac_bits)
+    addr = round_shift(np.maximum(dot_value(cfg, dot), 0) * last, cfg.dot_frac_bits)
     if stats is not None:
         _count(stats, "specular_clamp_zero", counted & (dot < 0))
         _count(stats, "power_addr_clamp", counted & (addr > last))

@@ -17,9 +17,9 @@ def test_round_shift_is_half_up():
     assert list(round_shift(np.array([3]), 0)) == [3]
 
 
-def test_signed_code_saturates_symmetrically():
-    assert list(signed_code([1.0, -1.0, 0.0, 0.5, 0.25 / 128], 8)) == [127, -127, 0, 64, 0]
-    assert list(signed_code([0.5 / 128], 8)) == [1]  # half up
+def test_signed_code_holds_one_exactly_and_saturates_beyond():
+    assert list(signed_code([1.0, -1.0, 0.0, 0.5, 0.25 / 127, 1.5, -2.0], 8)) == [127, -127, 0, 64, 0, 127, -127]
+    assert list(signed_code([0.5 / 127], 8)) == [1]  # half up
 
 
 def test_unorm_code():

@@ -5,8 +5,8 @@ import pytest
 
 from gbump.model.bounds import fragment_error_bound, power_modulus
 from gbump.model.config import EngineConfig
-from gbump.model.fixedpoint import decode_signed, signed_code
-from gbump.model.fragment import (diffuse_intensity, fragment_stage_fixed, fragment_stage_float,
+from gbump.model.fixedpoint import decode_signed, signed_code, signed_scale
+from gbump.model.fragment import (diffuse_intensity, dot_value, fragment_stage_fixed, fragment_stage_float,
                                   power_address, raw_dot, specular_intensity)
 from gbump.model.power_table import power_table
 from gbump.model.quantize import quantize_stream
@@ -22,17 +22,16 @@ CONFIGS = [
 ]
 
 
-def worst_case_dot_inputs(cfg, count, rng):
-    """Normals with one saturated component and two rounding down by almost half an LSB,
-    and vectors along the opposite of the normal's quantization error: the dot
-    product's error is then |e_B| |V|, the bound's worst case."""
-    lsb = 2.0 ** -(cfg.normal_bits - 1)
-    m = rng.integers(1, 4, count)
-    u = (m + 0.5 - 1e-6) * lsb
-    normals = np.stack([np.sqrt(1 - 2 * u * u), u, u], axis=1)
+def worst_case_dot_inputs(cfg, count, rng, candidates=400_000):
+    """Normals whose three components all round by almost half an LSB, and
+    vectors pointing against that error: the dot product's error is then
+    close to |e_B| |V|, the bound's worst case."""
+    normals = unit(rng.normal(size=(candidates, 3)))
+    lsb = 1.0 / signed_scale(cfg.normal_bits)
     error = decode_signed(signed_code(normals, cfg.normal_bits), cfg.normal_bits) - normals
-    vectors = unit(-error + rng.normal(scale=1e-9, size=error.shape))
-    return normals, vectors
+    keep = np.abs(error).min(axis=1) > 0.45 * lsb
+    normals, error = normals[keep][:count], error[keep][:count]
+    return normals, unit(-error)
 
 
 @pytest.mark.parametrize("cfg", CONFIGS, ids=lambda c: f"nb{c.normal_bits}")
@@ -47,11 +46,11 @@ def test_dot_stage_within_bound_and_tight(cfg):
     v = signed_code(vectors, cfg.vector_bits)
     assert np.linalg.norm(decode_signed(b, cfg.normal_bits) - normals, axis=1).max() <= bound.normal
     dot = raw_dot(b, v)
-    err = np.abs(dot / 2.0 ** cfg.dot_frac_bits - np.einsum("ij,ij->i", normals, vectors))
+    err = np.abs(dot_value(cfg, dot) / 2.0 ** cfg.dot_frac_bits - np.einsum("ij,ij->i", normals, vectors))
     assert err.max() <= bound.dot
     # Reached where the normal's error dominates (the default); where normal and
     # vector widths are close, both errors cannot be worst at once.
-    tight = 0.95 if cfg.vector_bits - cfg.normal_bits >= 6 else 0.65
+    tight = 0.85 if cfg.vector_bits - cfg.normal_bits >= 6 else 0.6
     assert err.max() >= tight * bound.dot
     fd = diffuse_intensity(cfg, dot) / cfg.intensity_one
     fd_err = np.abs(fd - np.clip(np.einsum("ij,ij->i", normals, vectors), 0, 1))
@@ -65,7 +64,7 @@ def test_power_table_stage_within_bound_and_tight(cfg, shininess):
     table = power_table(cfg, shininess)[None, :]
     x = np.concatenate([np.linspace(0, 1, 100_001), 1 - np.linspace(0, 4, 4001) / cfg.power_entries])
     dot = np.floor(x * 2.0 ** cfg.dot_frac_bits).astype(np.int64)
-    exact = (dot / 2.0 ** cfg.dot_frac_bits) ** shininess
+    exact = np.minimum(dot_value(cfg, dot) / 2.0 ** cfg.dot_frac_bits, 1.0) ** shininess
     fs = specular_intensity(cfg, table, np.zeros(len(x), np.intp), power_address(cfg, dot)) / cfg.intensity_one
     err = np.abs(fs - exact)
     # With an exact dot product only the address rounding and the entry rounding remain.
@@ -110,7 +109,7 @@ def aligned_diffuse_stream(cfg, count, rng):
     normal's three components all round by almost half an LSB, the light points
     against that error, each light adds under 1/n (so nothing saturates), and the
     light colour sits half an LSB under a code."""
-    n, lsb = cfg.n_lights, 2.0 ** -(cfg.normal_bits - 1)
+    n, lsb = cfg.n_lights, 1.0 / signed_scale(cfg.normal_bits)
     normals = unit(rng.normal(size=(400 * count, 3)))
     error = (decode_signed(signed_code(normals, cfg.normal_bits), cfg.normal_bits) - normals) / lsb
     lights = unit(-error)
@@ -143,3 +142,26 @@ def test_whole_diffuse_path_nearly_reaches_its_bound():
     # The rest of the gap: a saturated component (in the bound) cannot coexist
     # with a small diffuse term, and the roundings need not all go one way.
     assert err.max() >= 0.65 * bound
+
+
+@pytest.mark.parametrize("cfg", CONFIGS, ids=lambda c: f"nb{c.normal_bits}-vb{c.vector_bits}")
+def test_a_highlight_peak_reads_the_last_entry_and_diffuse_reaches_one(cfg):
+    """±1.0 are codes: B = H = L along an axis give exactly 1.0 in both units
+    (where the rescale's shortfall is under half a table step: docs/numerics.md)."""
+    axes = np.vstack([np.eye(3), -np.eye(3)])
+    b = signed_code(axes, cfg.normal_bits)
+    v = signed_code(axes, cfg.vector_bits)
+    dot = raw_dot(b, v)
+    assert np.all(power_address(cfg, dot) == cfg.power_entries - 1)
+    assert np.all(diffuse_intensity(cfg, dot) == cfg.intensity_one)
+    # The whole stage: a white highlight on a black texel is white.
+    floats = aligned_diffuse_stream(cfg.replace(n_lights=1), 1, np.random.default_rng(0))
+    floats.triangles["light"] = (0.0, 0.0, 1.0)
+    floats.triangles["half"] = (0.0, 0.0, 1.0)
+    floats.triangles["diffuse_color"] = 0.0
+    floats.triangles["specular_color"] = 1.0
+    floats.triangles["shininess"] = 32.0
+    floats.fragments["normal"] = (0.0, 0.0, 1.0)
+    floats.fragments["texel"] = 0.0
+    fixed = quantize_stream(floats)
+    assert np.all(fragment_stage_fixed(fixed) == cfg.color_max)
