@@ -23,19 +23,19 @@ SMALL = EngineConfig(n_lights=1, normal_bits=6, vector_bits=6, intensity_frac_bi
 
 
 class RegisteredXor(wiring.Component):
-    """``o <= a ^ b``, 8 bits: 8 XOR2 and 8 flip-flops (plus a reset gate per bit if ``reset``)."""
+    """``o <= a ^ b``, 8 bits: 8 XOR2 and 8 flip-flops (plus a reset gate per bit if ``with_reset``)."""
 
     a: In(8)
     b: In(8)
     o: Out(8)
 
-    def __init__(self, reset: bool):
-        self.reset = reset
+    def __init__(self, with_reset: bool):
+        self.with_reset = with_reset
         super().__init__()
 
     def elaborate(self, platform):
         m = Module()
-        q = Signal(8, reset_less=not self.reset)
+        q = Signal(8, reset_less=not self.with_reset)
         m.d.sync += q.eq(self.a ^ self.b)
         m.d.comb += self.o.eq(q)
         return m
@@ -72,8 +72,8 @@ class TwoXors(wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
-        m.submodules.used = used = RegisteredXor(reset=False)
-        m.submodules.unused = unused = RegisteredXor(reset=False)
+        m.submodules.used = used = RegisteredXor(with_reset=False)
+        m.submodules.unused = unused = RegisteredXor(with_reset=False)
         m.d.comb += [used.a.eq(self.a), used.b.eq(self.b), unused.a.eq(self.a), unused.b.eq(self.b),
                      self.o.eq(used.o ^ self.a)]
         return m
@@ -82,12 +82,12 @@ class TwoXors(wiring.Component):
 # --- the documented figures (docs/gates.md, "A circuit to check the weights") --------------------
 
 def test_registered_xor_gets_the_documented_figure():
-    plain = synthesize(RegisteredXor(reset=False), flows=("flat", "ice40"))
+    plain = synthesize(RegisteredXor(with_reset=False), flows=("flat", "ice40"))
     assert (plain.total.ge, plain.total.ff, plain.total.ram_bits) == (56.0, 8, 0)  # 8 x (3 + 4)
     assert plain.transistors == 4 * plain.total.ge  # Yosys's own estimate agrees with the weights
     assert plain.cells == {"$_XOR_": 8, "$_DFF_P_": 8}
     assert (plain.ice40["lut4"], plain.ice40["ff"], plain.ice40["bram"]) == (8, 8, 0)
-    reset = synthesize(RegisteredXor(reset=True), flows=("flat",))
+    reset = synthesize(RegisteredXor(with_reset=True), flows=("flat",))
     assert (reset.total.ge, reset.total.ff) == (64.0, 8)  # the sync reset adds a NOR2 per bit
 
 
@@ -109,7 +109,7 @@ def test_units_are_counted_apart_and_the_unused_one_is_gone():
 
 def test_progress_is_called_once_per_flow():
     seen = []
-    synthesize(RegisteredXor(reset=False), flows=("flat", "units"), progress=seen.append)
+    synthesize(RegisteredXor(with_reset=False), flows=("flat", "units"), progress=seen.append)
     assert sorted(seen) == ["flat", "units"]
 
 
@@ -122,7 +122,7 @@ def test_a_cell_without_a_weight_is_an_error_not_zero():
 
 def test_unknown_flow_is_rejected():
     with pytest.raises(ValueError, match="no synthesis flow"):
-        synthesize(RegisteredXor(reset=False), flows=("asic",))
+        synthesize(RegisteredXor(with_reset=False), flows=("asic",))
 
 
 # --- the engine ------------------------------------------------------------------------------------

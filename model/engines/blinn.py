@@ -21,7 +21,7 @@ import numpy as np
 
 from .attributes import unit, unit_or, world_lighting
 from .base import Engine, slopes
-from .ops import BLEND, CROSS, DOT, HALF_VECTOR, LOOKUP, NORMALIZE, POWER, TEXTURE, VIEW_VECTOR, OpCount, Ops, interpolated
+from .ops import CROSS, LOOKUP, NORMALIZE, PIXEL_LIGHT_TERMS, TEXTURE, VIEW_VECTOR, OpCount, Ops, interpolated
 
 
 def shade(attrs):
@@ -46,12 +46,7 @@ OPS = Ops(
         ("view vector", VIEW_VECTOR),
         ("texture", TEXTURE),
     ),
-    light_terms=(
-        ("H = (L + V)/|L + V|", HALF_VECTOR),
-        ("N'·L, N'·H", DOT * 2),
-        ("power", POWER),
-        ("blend", BLEND),
-    ),
+    light_terms=PIXEL_LIGHT_TERMS,
 )
 
 ENGINE = Engine(

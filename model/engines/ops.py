@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["OpCount", "Ops", "interpolated", "NORMALIZE", "DOT", "CROSS", "LOOKUP", "TEXTURE", "BLEND",
+__all__ = ["OpCount", "Ops", "interpolated", "PIXEL_LIGHT_TERMS", "NORMALIZE", "DOT", "CROSS", "LOOKUP", "TEXTURE", "BLEND",
            "VIEW_VECTOR", "HALF_VECTOR", "POWER"]
 
 FIELDS = ("mul", "div", "sqrt", "lookup", "interp")
@@ -97,3 +97,11 @@ TEXTURE = OpCount(mul=3)                     # colour × texel
 BLEND = OpCount(mul=8)                       # fd·k, fs·k, × Ld, × Ls
 VIEW_VECTOR = interpolated(3) + NORMALIZE    # V = (E − P)/|E − P| from the interpolated position
 HALF_VECTOR = NORMALIZE                      # H = (L + V)/|L + V|
+
+# Per light, every engine that lights a per-pixel normal with per-pixel L and H.
+PIXEL_LIGHT_TERMS = (
+    ("H = (L + V)/|L + V|", HALF_VECTOR),
+    ("N'·L, N'·H", DOT * 2),
+    ("power", POWER),
+    ("blend", BLEND),
+)

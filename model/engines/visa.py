@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from .attributes import unit, world_lighting
 from .base import Engine
-from .ops import BLEND, DOT, HALF_VECTOR, LOOKUP, NORMALIZE, POWER, TEXTURE, VIEW_VECTOR, OpCount, Ops, interpolated
+from .ops import LOOKUP, NORMALIZE, PIXEL_LIGHT_TERMS, TEXTURE, VIEW_VECTOR, OpCount, Ops, interpolated
 
 __all__ = ["ENGINE", "perturbation"]
 
@@ -43,12 +43,7 @@ OPS = Ops(
         ("view vector", VIEW_VECTOR),
         ("texture", TEXTURE),
     ),
-    light_terms=(
-        ("H = (L + V)/|L + V|", HALF_VECTOR),
-        ("N'·L, N'·H", DOT * 2),
-        ("power", POWER),
-        ("blend", BLEND),
-    ),
+    light_terms=PIXEL_LIGHT_TERMS,
 )
 
 ENGINE = Engine(

@@ -20,7 +20,7 @@ import numpy as np
 
 from .attributes import dot, unit, world_lighting
 from .base import Engine
-from .ops import BLEND, DOT, HALF_VECTOR, LOOKUP, NORMALIZE, POWER, TEXTURE, VIEW_VECTOR, OpCount, Ops, interpolated
+from .ops import LOOKUP, NORMALIZE, PIXEL_LIGHT_TERMS, TEXTURE, VIEW_VECTOR, OpCount, Ops, interpolated
 from .visa import perturbation
 
 __all__ = ["ENGINE", "frame_quaternions", "quaternion_axes"]
@@ -90,12 +90,7 @@ OPS = Ops(
         ("view vector", VIEW_VECTOR),
         ("texture", TEXTURE),
     ),
-    light_terms=(
-        ("H = (L + V)/|L + V|", HALF_VECTOR),
-        ("N'·L, N'·H", DOT * 2),
-        ("power", POWER),
-        ("blend", BLEND),
-    ),
+    light_terms=PIXEL_LIGHT_TERMS,
 )
 
 ENGINE = Engine(
