@@ -16,7 +16,8 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 # The default scene (torus-spheres, the paper's Figure 4) in the three renderings,
-# each compared with another, then co-verified on the compiled RTL.
+# each compared with another, co-verified on the compiled RTL; then the
+# gallery of the paper's figures (out/figures/index.html).
 demo: $(STAMP)
 	$(BIN)/gbump config --bounds
 	$(BIN)/gbump render torus-spheres --mode fixed -o $(OUT)/torus-spheres-fixed.png --compare float
