@@ -30,7 +30,8 @@ import numpy as np
 
 from .config import EngineConfig
 from .fragment import (STAT_NAMES, combine_fixed, diffuse_intensity, fetch_normals, interpolate_vector,
-                       light_enables, modulate_k, power_address, specular_intensity, unperturbed_mask)
+                       light_enables, modulate_k, per_light_fields, power_address, specular_intensity,
+                       unperturbed_mask)
 from .records import FragmentStream, check_stream
 
 __all__ = ["FAST_PATHS", "fragment_stage_fast", "fast_path_work", "unperturbed_fragments", "fragments_per_triangle"]
@@ -58,25 +59,11 @@ def fragment_stage_fast(stream: FragmentStream, stats: dict | None = None, paths
         for name in STAT_NAMES:
             stats.setdefault(name, 0)
         stats.setdefault("lights_enabled", [0] * (cfg.n_lights + 1))
-    tri = _light_fields(stream.triangles, cfg)
+    tri = per_light_fields(stream.triangles, cfg.n_lights)
     for start in range(0, len(frags), _CHUNK):
         part = frags[start:start + _CHUNK]
         out[start:start + len(part)] = _chunk(stream, tri, part, stats, frozenset(paths))
     return out
-
-
-def _light_fields(triangles, cfg):
-    """Contiguous int64 copies of the triangle fields per light slot, component-major (3, T)."""
-    n = cfg.n_lights
-    tri = {name: np.ascontiguousarray(triangles[name], dtype=np.int64) for name in ("enable", "power_table", "palette")}
-    for name in ("light", "half", "diffuse_color", "specular_color"):
-        tri[name] = [np.ascontiguousarray(triangles[name][:, i, :].T, dtype=np.int64) for i in range(n)]
-    tri["k"] = [np.ascontiguousarray(triangles["k"][:, i], dtype=np.int64) for i in range(n)]
-    for name in ("light_vertex", "half_vertex"):
-        if name in triangles.dtype.names:
-            tri[name] = [np.ascontiguousarray(triangles[name][:, i].transpose(1, 2, 0), dtype=np.int64)
-                         for i in range(n)]
-    return tri
 
 
 def _count(stats, name, mask):

@@ -24,7 +24,8 @@ from .records import FloatFragmentStream, FragmentStream, check_stream
 __all__ = [
     "fragment_stage_fixed", "fragment_stage_float", "fetch_normals", "raw_dot",
     "diffuse_intensity", "power_address", "specular_intensity", "modulate_k",
-    "combine_fixed", "unperturbed_mask", "dot_value", "light_enables", "interpolate_vector", "STAT_NAMES",
+    "combine_fixed", "unperturbed_mask", "dot_value", "light_enables", "interpolate_vector",
+    "per_light_fields", "STAT_NAMES",
 ]
 
 # Counters of the events the fixed stage can report (coverage for the testbenches).
@@ -165,14 +166,14 @@ def fragment_stage_fixed(stream: FragmentStream, stats: dict | None = None):
         for name in STAT_NAMES:
             stats.setdefault(name, 0)
         stats.setdefault("lights_enabled", [0] * (stream.cfg.n_lights + 1))
-    tri = _per_light_fields(stream.triangles, stream.cfg.n_lights)
+    tri = per_light_fields(stream.triangles, stream.cfg.n_lights)
     for start in range(0, len(frags), _CHUNK):
         part = frags[start:start + _CHUNK]
         out[start:start + len(part)] = _fixed_chunk(stream, tri, part, stats)
     return out
 
 
-def _per_light_fields(triangles, n):
+def per_light_fields(triangles, n):
     """Contiguous int64 copies of the (few) triangle fields, split per light slot and
     component-major (3, T): ``np.take`` from them is several times faster than
     fancy indexing into the structured array's strided views."""
