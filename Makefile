@@ -35,8 +35,8 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 --dist loadgroup -q
 
 bench: $(STAMP)
-	$(BIN)/python -m gbump.testbench.bench_fragment_stage
-	$(BIN)/python -m gbump.testbench.bench_cosim
+	$(BIN)/python -m gbump.testbench.bench.fragment_stage
+	$(BIN)/python -m gbump.testbench.bench.cosim
 
 clean:
 	rm -rf $(OUT) build .pytest_cache

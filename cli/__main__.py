@@ -8,7 +8,7 @@ import sys
 
 from gbump.model.errors import GbumpError
 
-# Each verb is a module of this package with NAME, HELP, add_arguments(parser) and run(args).
+# Each verb is a module of gbump.verbs with NAME, HELP, add_arguments(parser) and run(args).
 VERBS = ["config", "gates", "verilog", "cosim", "render", "figures", "compare", "bench"]
 
 
@@ -18,7 +18,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Gouraud bump-mapping engine: golden model, RTL generator and co-verification.")
     sub = parser.add_subparsers(dest="verb", required=True, metavar="VERB")
     for verb in VERBS:
-        module = importlib.import_module(f"gbump.cmd_{verb.replace('-', '_')}")
+        module = importlib.import_module(f"gbump.verbs.{verb.replace('-', '_')}")
         p = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
         module.add_arguments(p)
         p.set_defaults(run=module.run)

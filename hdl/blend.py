@@ -6,9 +6,9 @@ from amaranth.hdl import Cat, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from . import stages
-from .layouts import VECTOR_OF, color_layout, interpolated_vectors, op_layout, rgb_layout, vector_layout
-from .rtl_config import rtl_config
+from gbump.hdl import stages
+from gbump.hdl.layouts import VECTOR_OF, color_layout, interpolated_vectors, op_layout, rgb_layout, vector_layout
+from gbump.hdl.rtl_config import rtl_config
 
 __all__ = ["BlendingUnit", "LATENCY", "blend_latency"]
 

@@ -6,8 +6,8 @@ from amaranth.hdl import Module, Mux, Signal
 from amaranth.lib import stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from .layouts import VECTOR_OF, normal_fragment_layout, op_layout, state_layout, vector_field
-from .rtl_config import rtl_config
+from gbump.hdl.layouts import VECTOR_OF, normal_fragment_layout, op_layout, state_layout, vector_field
+from gbump.hdl.rtl_config import rtl_config
 
 __all__ = ["LightLoop"]
 

@@ -7,8 +7,8 @@ from amaranth.lib import stream, wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
-from .layouts import fragment_layout, normal_fragment_layout, vector_layout
-from .rtl_config import rtl_config
+from gbump.hdl.layouts import fragment_layout, normal_fragment_layout, vector_layout
+from gbump.hdl.rtl_config import rtl_config
 
 __all__ = ["BumpPalette"]
 

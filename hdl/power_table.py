@@ -7,7 +7,7 @@ from amaranth.lib import wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
-from .rtl_config import rtl_config
+from gbump.hdl.rtl_config import rtl_config
 
 __all__ = ["PowerTable"]
 

@@ -1,4 +1,4 @@
-"""The fixed-point stages of ``gbump.model.fragment`` as Amaranth expressions.
+"""The fixed-point stages of ``gbump.model.spec.fragment`` as Amaranth expressions.
 
 One function per function of the model, with the same name and the same
 arithmetic: the model is the specification, and the tests compare each of
@@ -21,7 +21,7 @@ __all__ = [
 ]
 
 
-# --- gbump.model.fixedpoint -------------------------------------------------------------------
+# --- gbump.model.spec.fixedpoint -------------------------------------------------------------------
 
 def round_shift(value, shift: int) -> Value:
     """Round-half-up right shift of a non-negative value (a left shift for ``shift <= 0``)."""
@@ -48,7 +48,7 @@ def positive_part(value) -> Value:
     return Mux(value[-1], 0, value[:-1])
 
 
-# --- gbump.model.fragment ---------------------------------------------------------------------
+# --- gbump.model.spec.fragment ---------------------------------------------------------------------
 
 def interpolate_vector(cfg: EngineConfig, vertices, weights) -> Value:
     """``(Σ_j w_j V_j + 2**(ifb-1)) >> ifb`` per component, an arithmetic shift (round half up).
@@ -76,7 +76,7 @@ def dot_value(cfg: EngineConfig, dot) -> Value:
     """The raw dot product rescaled to 1.0 = 2**dot_frac_bits: two shifted adders.
 
     Codes carry 1.0 as ``2**(bits-1) - 1``; ``1 + 2**-(nb-1) + 2**-(vb-1)``
-    undoes that scale (``gbump.model.fragment.dot_value``). The shifts are
+    undoes that scale (``gbump.model.spec.fragment.dot_value``). The shifts are
     arithmetic, so the sign of the raw product is kept.
     """
     return dot + dot.shift_right(cfg.normal_bits - 1) + dot.shift_right(cfg.vector_bits - 1)

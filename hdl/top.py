@@ -6,13 +6,13 @@ from amaranth.hdl import Cat, Module
 from amaranth.lib import stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from .blend import BlendingUnit, blend_latency
-from .layouts import color_layout, fragment_layout, state_layout, vector_layout
-from .light_loop import LightLoop
-from .palette import BumpPalette
-from .power_table import PowerTable
-from .rtl_config import rtl_config
-from .skid_buffer import SkidBuffer
+from gbump.hdl.blend import BlendingUnit, blend_latency
+from gbump.hdl.layouts import color_layout, fragment_layout, state_layout, vector_layout
+from gbump.hdl.light_loop import LightLoop
+from gbump.hdl.palette import BumpPalette
+from gbump.hdl.power_table import PowerTable
+from gbump.hdl.rtl_config import rtl_config
+from gbump.hdl.skid_buffer import SkidBuffer
 
 __all__ = ["FragmentPipeline", "pipeline_signature", "fragment_latency"]
 

@@ -10,9 +10,9 @@ from amaranth.back import verilog
 from amaranth.hdl import Shape
 from amaranth.lib import data, wiring
 
-from .layouts import leaf_fields
-from .rtl_config import rtl_config
-from .top import FragmentPipeline, fragment_latency, pipeline_signature
+from gbump.hdl.layouts import leaf_fields
+from gbump.hdl.rtl_config import rtl_config
+from gbump.hdl.top import FragmentPipeline, fragment_latency, pipeline_signature
 
 __all__ = ["MODULE_NAME", "LINT_WAIVERS", "generate_verilog", "port_description"]
 

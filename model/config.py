@@ -13,7 +13,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import ConfigError
+from gbump.model.errors import ConfigError
 
 __all__ = ["EngineConfig", "NORMAL_SOURCES", "PIPELINE_ORDERS", "VECTOR_MODES"]
 

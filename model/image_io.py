@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import OpenImageIO as oiio
 
-from .errors import GbumpError, SceneError
+from gbump.model.errors import GbumpError, SceneError
 
 __all__ = ["read_image", "write_image", "to_float"]
 

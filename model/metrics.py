@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
-from .errors import GbumpError
-from .image_io import to_float
+from gbump.model.errors import GbumpError
+from gbump.model.image_io import to_float
 
 __all__ = ["compare_images", "error_image"]
 

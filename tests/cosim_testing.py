@@ -8,7 +8,7 @@ one library per configuration.
 from functools import cache
 
 from gbump.model.config import EngineConfig
-from gbump.testbench.verilator.engine import VerilatorEngine
+from gbump.testbench.simulation.verilator.engine import VerilatorEngine
 
 DEFAULT = EngineConfig()
 # The smallest engine: one light, diffuse only, bump normals sent directly, unperturbed skip.

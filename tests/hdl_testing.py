@@ -7,7 +7,7 @@ from amaranth.hdl import Cat, Module, Shape, Signal, Value
 from amaranth.sim import Simulator
 
 from gbump.model.config import EngineConfig
-from gbump.model.records import FragmentStream, fragment_dtype, triangle_dtype
+from gbump.model.spec.records import FragmentStream, fragment_dtype, triangle_dtype
 
 __all__ = ["comb_eval", "code_stream", "simulate", "send", "receive", "pack_fields", "unpack_fields", "SMALL"]
 

@@ -9,7 +9,7 @@ and asserts, for that frame:
   exactly once (one colour per fragment, one bump state per triangle, every
   fragment on the screen and at most once per pixel and triangle);
 - nothing wrapped: every signal stays inside its documented width
-  (``gbump.testbench.width_audit``) and every colour is a valid code;
+  (``gbump.testbench.simulation.width_audit``) and every colour is a valid code;
 - the error against ``float`` stays within the documented bound.
 """
 
@@ -20,13 +20,13 @@ from pathlib import Path
 import numpy as np
 
 from cosim_testing import CONFIGS, verilator
-from gbump.model.fragment import fragment_stage_fixed
-from gbump.model.frame_bounds import frame_error_bound
-from gbump.model.prepare import prepare_scene
-from gbump.model.records import check_stream
-from gbump.model.render import build_frame, render_frame
-from gbump.model.scene import load_scene
-from gbump.testbench.width_audit import audit_stream, overflows
+from gbump.model.spec.fragment import fragment_stage_fixed
+from gbump.model.spec.frame_bounds import frame_error_bound
+from gbump.model.pipeline.prepare import prepare_scene
+from gbump.model.spec.records import check_stream
+from gbump.model.pipeline.render import build_frame, render_frame
+from gbump.model.scene.description import load_scene
+from gbump.testbench.simulation.width_audit import audit_stream, overflows
 
 SIZE = (32, 24)
 

@@ -8,11 +8,11 @@ import pytest
 
 from cosim_testing import MINIMAL, verilator
 from gbump.__main__ import main
-from gbump.testbench.bench import BenchOptions, peer_comparison, run_bench
-from gbump.testbench.bench_points import FULL, QUICK, BenchPoint, point_scene
-from gbump.testbench.bench_report import pareto_front, pooled_psnr, summarize
+from gbump.testbench.bench.sweep import BenchOptions, peer_comparison, run_bench
+from gbump.testbench.bench.points import FULL, QUICK, BenchPoint, point_scene
+from gbump.testbench.bench.report import pareto_front, pooled_psnr, summarize
 from gbump.model.errors import ConfigError
-from gbump.model.scene import load_scene
+from gbump.model.scene.description import load_scene
 
 
 def test_a_quick_bench_point_measures_error_time_cycles_and_skips(tmp_path, capsys):

@@ -6,7 +6,7 @@ import numpy as np
 
 from cosim_testing import verilator
 from gbump.__main__ import main
-from gbump.testbench import cosim
+from gbump.testbench.simulation import cosim
 
 
 def test_the_default_scene_co_verifies(capsys):

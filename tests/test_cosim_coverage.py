@@ -3,12 +3,12 @@
 import pytest
 
 from cosim_testing import verilator
-from gbump.model.builtin_scenes import BUILTIN_SCENES
-from gbump.model.scene import load_scene
-from gbump.testbench.cosim import cosim_scene, cosim_stream
-from gbump.testbench.coverage import coverage_bins, merge, missing
-from gbump.testbench.stalls import StallPattern
-from gbump.testbench.stress import stress_stream
+from gbump.model.scene.builtin import BUILTIN_SCENES
+from gbump.model.scene.description import load_scene
+from gbump.testbench.simulation.cosim import cosim_scene, cosim_stream
+from gbump.testbench.simulation.coverage import coverage_bins, merge, missing
+from gbump.testbench.simulation.stalls import StallPattern
+from gbump.testbench.simulation.stress import stress_stream
 
 PAPER_SCENES = [name for name in BUILTIN_SCENES if name != "bench-torus"]
 

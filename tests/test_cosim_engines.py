@@ -4,14 +4,14 @@ import numpy as np
 import pytest
 
 from cosim_testing import DEFAULT, MINIMAL, verilator
-from gbump.model.fragment import fragment_stage_fixed
-from gbump.model.records import FragmentStream
-from gbump.testbench.protocol import COUNTERS, plan_stream
-from gbump.testbench.pysim import PysimEngine
-from gbump.testbench.stalls import StallPattern
-from gbump.testbench.stress import stress_stream
-from gbump.testbench.stimulus import random_stream
-from gbump.testbench.verilator.build import build
+from gbump.model.spec.fragment import fragment_stage_fixed
+from gbump.model.spec.records import FragmentStream
+from gbump.testbench.simulation.protocol import COUNTERS, plan_stream
+from gbump.testbench.simulation.pysim import PysimEngine
+from gbump.testbench.simulation.stalls import StallPattern
+from gbump.testbench.simulation.stress import stress_stream
+from gbump.testbench.simulation.stimulus import random_stream
+from gbump.testbench.simulation.verilator.build import build
 
 
 @pytest.mark.parametrize("name", ["default", "minimal"])

@@ -6,12 +6,12 @@ import pytest
 from gbump.hdl.verilog import port_description
 from gbump.model.config import EngineConfig
 from gbump.model.errors import GbumpError
-from gbump.testbench.packing import pack_stream
-from gbump.testbench.payload import Field, pack, unpack, words_for
-from gbump.testbench.ports import PortMap
-from gbump.testbench.protocol import plan_stream
-from gbump.testbench.stimulus import random_stream
-from gbump.testbench.verilator.build import cpp_name, header_text
+from gbump.testbench.simulation.packing import pack_stream
+from gbump.testbench.simulation.payload import Field, pack, unpack, words_for
+from gbump.testbench.simulation.ports import PortMap
+from gbump.testbench.simulation.protocol import plan_stream
+from gbump.testbench.simulation.stimulus import random_stream
+from gbump.testbench.simulation.verilator.build import cpp_name, header_text
 
 CFG = EngineConfig()
 

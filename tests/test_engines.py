@@ -15,9 +15,9 @@ from gbump.model.engines.gouraud import gouraud_ops
 from gbump.model.engines.ops import OpCount
 from gbump.model.engines.visa_quaternion import frame_quaternions, quaternion_axes
 from gbump.model.metrics import compare_images
-from gbump.model.prepare import prepare_scene
-from gbump.model.render import build_frame, render_frame
-from gbump.model.scene import load_scene, parse_scene
+from gbump.model.pipeline.prepare import prepare_scene
+from gbump.model.pipeline.render import build_frame, render_frame
+from gbump.model.scene.description import load_scene, parse_scene
 
 SIZE = (64, 48)
 

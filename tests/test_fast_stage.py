@@ -8,9 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gbump.model.config import EngineConfig
-from gbump.model.fast_stage import FAST_PATHS, fast_path_work, fragment_stage_fast, unperturbed_fragments
-from gbump.model.fragment import fragment_stage_fixed
-from gbump.testbench.stress import stress_stream
+from gbump.model.spec.fast_stage import FAST_PATHS, fast_path_work, fragment_stage_fast, unperturbed_fragments
+from gbump.model.spec.fragment import fragment_stage_fixed
+from gbump.testbench.simulation.stress import stress_stream
 from hdl_testing import code_stream
 
 CONFIGS = [

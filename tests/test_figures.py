@@ -8,7 +8,7 @@ import sys
 import pytest
 
 from gbump.model.errors import GbumpError
-from gbump.model.figures import FIGURES, select_figures
+from gbump.model.gallery.figures import FIGURES, select_figures
 
 
 @pytest.fixture(scope="module")

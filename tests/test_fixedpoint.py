@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from gbump.model.fixedpoint import mul_unorm, round_shift, signed_code, unorm_code
+from gbump.model.spec.fixedpoint import mul_unorm, round_shift, signed_code, unorm_code
 
 
 @pytest.mark.parametrize("bits", range(4, 13))

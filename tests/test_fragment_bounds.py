@@ -3,15 +3,15 @@
 import numpy as np
 import pytest
 
-from gbump.model.bounds import fragment_error_bound, power_modulus
+from gbump.model.spec.bounds import fragment_error_bound, power_modulus
 from gbump.model.config import EngineConfig
-from gbump.model.fixedpoint import decode_signed, signed_code, signed_scale
-from gbump.model.fragment import (diffuse_intensity, dot_value, fragment_stage_fixed, fragment_stage_float,
+from gbump.model.spec.fixedpoint import decode_signed, signed_code, signed_scale
+from gbump.model.spec.fragment import (diffuse_intensity, dot_value, fragment_stage_fixed, fragment_stage_float,
                                   power_address, raw_dot, specular_intensity)
-from gbump.model.power_table import power_table
-from gbump.model.quantize import quantize_stream
-from gbump.model.records import FloatFragmentStream, float_fragment_dtype, float_triangle_dtype
-from gbump.testbench.stimulus import random_stream, unit
+from gbump.model.spec.power_table import power_table
+from gbump.model.spec.quantize import quantize_stream
+from gbump.model.spec.records import FloatFragmentStream, float_fragment_dtype, float_triangle_dtype
+from gbump.testbench.simulation.stimulus import random_stream, unit
 
 CONFIGS = [
     EngineConfig(normal_source="direct"),

@@ -4,9 +4,9 @@ import numpy as np
 from hypothesis import given, settings, strategies as st
 
 from gbump.model.config import EngineConfig
-from gbump.model.fixedpoint import mul_unorm
-from gbump.model.fragment import fragment_stage_fixed
-from gbump.model.records import FragmentStream, fragment_dtype, triangle_dtype
+from gbump.model.spec.fixedpoint import mul_unorm
+from gbump.model.spec.fragment import fragment_stage_fixed
+from gbump.model.spec.records import FragmentStream, fragment_dtype, triangle_dtype
 
 configs = st.builds(
     EngineConfig,

@@ -3,10 +3,10 @@
 import numpy as np
 
 from gbump.model.config import EngineConfig
-from gbump.model.records import check_stream
-from gbump.model.render import render_scene
-from gbump.model.scene import load_scene
-from gbump.testbench.bench_vectors import VARIANTS, format_table, gate_column, main, measure, variant_configs
+from gbump.model.spec.records import check_stream
+from gbump.model.pipeline.render import render_scene
+from gbump.model.scene.description import load_scene
+from gbump.testbench.bench.vectors import VARIANTS, format_table, gate_column, main, measure, variant_configs
 
 SIZE = (64, 48)
 

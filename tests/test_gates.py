@@ -10,9 +10,9 @@ from amaranth.lib.wiring import In, Out
 from gbump.__main__ import main
 from gbump.model.config import EngineConfig
 from gbump.model.errors import ConfigError
-from gbump.testbench.gates import (CELL_TRANSISTORS, FLOWS, GLUE, SynthesisError, cell_ge, gate_report,
+from gbump.testbench.gates.estimate import (CELL_TRANSISTORS, FLOWS, GLUE, SynthesisError, cell_ge, gate_report,
                                    synthesize)
-from gbump.testbench.gates_sweep import ACCURACY_SWEEP, PAPER_SWEEP, parse_sweep
+from gbump.testbench.gates.sweep import ACCURACY_SWEEP, PAPER_SWEEP, parse_sweep
 
 # One worker runs every test here, so that the synthesis cache of the module fixtures is shared.
 pytestmark = pytest.mark.xdist_group("gates")

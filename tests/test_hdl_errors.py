@@ -8,8 +8,8 @@ from gbump.hdl.palette import BumpPalette
 from gbump.hdl.power_table import PowerTable
 from gbump.hdl.top import FragmentPipeline
 from gbump.model.config import EngineConfig
-from gbump.testbench import pysim
-from gbump.testbench.pysim import PysimEngine
+from gbump.testbench.simulation import pysim
+from gbump.testbench.simulation.pysim import PysimEngine
 
 from hdl_testing import SMALL, code_stream
 

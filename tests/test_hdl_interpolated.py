@@ -1,6 +1,6 @@
 """Interpolated half and light vectors in the RTL (the paper's future work), bit for bit.
 
-The interpolation stage alone against ``gbump.model.fragment.interpolate_vector``
+The interpolation stage alone against ``gbump.model.spec.fragment.interpolate_vector``
 on corners and rounding ties; the whole pipeline through the pysim engine
 against ``fragment_stage_fixed`` for H only, L only and both, with stalls;
 the documented latency and one light per clock; the port description and the
@@ -25,15 +25,15 @@ from gbump.hdl.palette import BumpPalette
 from gbump.hdl.power_table import PowerTable
 from gbump.hdl.top import FragmentPipeline, fragment_latency
 from gbump.hdl.verilog import LINT_WAIVERS, generate_verilog, port_description
-from gbump.hdl.verilog_checks import LATCH_CELLS, run_lint, run_synth
-from gbump.model import fragment as model
+from gbump.testbench.gates.verilog_checks import LATCH_CELLS, run_lint, run_synth
+from gbump.model.spec import fragment as model
 from gbump.model.config import EngineConfig
-from gbump.model.fragment import fragment_stage_fixed
-from gbump.model.records import FragmentStream
-from gbump.testbench import pysim
-from gbump.testbench.payload import unpack
-from gbump.testbench.ports import PortMap
-from gbump.testbench.stimulus import random_stream
+from gbump.model.spec.fragment import fragment_stage_fixed
+from gbump.model.spec.records import FragmentStream
+from gbump.testbench.simulation import pysim
+from gbump.testbench.simulation.payload import unpack
+from gbump.testbench.simulation.ports import PortMap
+from gbump.testbench.simulation.stimulus import random_stream
 
 from hdl_testing import SMALL, code_stream, comb_eval
 

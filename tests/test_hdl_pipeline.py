@@ -7,11 +7,11 @@ from amaranth.sim import Simulator
 from gbump.hdl.top import FragmentPipeline, fragment_latency
 from gbump.model.config import EngineConfig
 from gbump.model.errors import GbumpError
-from gbump.model.fragment import fragment_stage_fixed
-from gbump.model.quantize import quantize_stream
-from gbump.testbench import pysim
-from gbump.testbench.stalls import StallPattern
-from gbump.testbench.stimulus import random_float_stream, random_stream
+from gbump.model.spec.fragment import fragment_stage_fixed
+from gbump.model.spec.quantize import quantize_stream
+from gbump.testbench.simulation import pysim
+from gbump.testbench.simulation.stalls import StallPattern
+from gbump.testbench.simulation.stimulus import random_float_stream, random_stream
 
 from hdl_testing import SMALL, code_stream, send, simulate
 

@@ -1,4 +1,4 @@
-"""The RTL's fixed-point stages (hdl/stages.py) against their namesakes in model/fragment.py.
+"""The RTL's fixed-point stages (hdl/stages.py) against their namesakes in model/spec/fragment.py.
 
 Each stage is built as a combinational circuit and evaluated on directed
 corners (clamp points, rounding ties, saturation) and random vectors over the
@@ -12,7 +12,7 @@ from amaranth.hdl import signed, unsigned
 from amaranth.lib import data
 
 from gbump.hdl import stages
-from gbump.model import fragment as model
+from gbump.model.spec import fragment as model
 from gbump.model.config import EngineConfig
 
 from hdl_testing import comb_eval

@@ -10,7 +10,7 @@ from gbump.hdl.light_loop import LightLoop
 from gbump.hdl.palette import BumpPalette
 from gbump.hdl.power_table import PowerTable
 from gbump.hdl.skid_buffer import SkidBuffer
-from gbump.model import fragment as model
+from gbump.model.spec import fragment as model
 from gbump.model.config import EngineConfig
 
 from hdl_testing import SMALL, pack_fields, receive, send, simulate, unpack_fields

@@ -7,7 +7,7 @@ import pytest
 
 from gbump.__main__ import main
 from gbump.hdl.verilog import LINT_WAIVERS, MODULE_NAME, generate_verilog
-from gbump.hdl.verilog_checks import LATCH_CELLS, run_lint, run_synth
+from gbump.testbench.gates.verilog_checks import LATCH_CELLS, run_lint, run_synth
 from gbump.model.config import EngineConfig
 
 CONFIGS = {

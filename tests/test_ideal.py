@@ -3,8 +3,8 @@
 import numpy as np
 
 from gbump.model.config import EngineConfig
-from gbump.model.render import render_scene
-from gbump.model.scene import parse_scene
+from gbump.model.pipeline.render import render_scene
+from gbump.model.scene.description import parse_scene
 
 RECTANGLE = """
 [scene]

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from gbump.model.config import EngineConfig
-from gbump.model.fragment import fragment_stage_fixed
-from gbump.model.needs import repack_stream, scene_config
-from gbump.testbench.stimulus import random_stream
+from gbump.model.spec.fragment import fragment_stage_fixed
+from gbump.model.skip.needs import repack_stream, scene_config
+from gbump.testbench.simulation.stimulus import random_stream
 
 
 @pytest.mark.parametrize("source", ["direct", "palette"])

@@ -3,10 +3,10 @@ import pytest
 
 from gbump.model.config import EngineConfig
 from gbump.model.errors import GbumpError
-from gbump.model.fixedpoint import decode_signed
-from gbump.model.palette import build_palette, encode_normals
-from gbump.model.power_table import power_table
-from gbump.testbench.stimulus import unit
+from gbump.model.spec.fixedpoint import decode_signed
+from gbump.model.spec.palette import build_palette, encode_normals
+from gbump.model.spec.power_table import power_table
+from gbump.testbench.simulation.stimulus import unit
 
 
 def test_power_table_endpoints_and_shape():

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from gbump.model.bounds import dda_error_bound
-from gbump.model.color_dda import dda_colors, dda_setup
+from gbump.model.spec.bounds import dda_error_bound
+from gbump.model.pipeline.color_dda import dda_colors, dda_setup
 from gbump.model.config import EngineConfig
-from gbump.model.interpolate import linear_attribute
-from gbump.model.raster import coverage, rasterize, setup_triangles
+from gbump.model.pipeline.interpolate import linear_attribute
+from gbump.model.pipeline.raster import coverage, rasterize, setup_triangles
 
 CFG = EngineConfig()
 
@@ -182,8 +182,8 @@ def test_color_dda_within_its_bound():
 
 
 def test_perspective_correct_uvs_match_ray_casting():
-    from gbump.model.render import build_frame
-    from gbump.model.scene import parse_scene
+    from gbump.model.pipeline.render import build_frame
+    from gbump.model.scene.description import parse_scene
 
     scene = parse_scene("""
 [camera]
@@ -212,9 +212,9 @@ height = 3
 
 
 def test_batches_do_not_change_the_stream(monkeypatch):
-    import gbump.model.raster as raster
-    from gbump.model.render import render_scene
-    from gbump.model.scene import load_scene
+    import gbump.model.pipeline.raster as raster
+    from gbump.model.pipeline.render import render_scene
+    from gbump.model.scene.description import load_scene
 
     cfg = EngineConfig(normal_source="direct")
     scene = load_scene("teapot-mexican-hat")   # overlaps itself: later batches meet earlier depths

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 from gbump.model.config import EngineConfig
-from gbump.model.fragment import fragment_stage_fixed
-from gbump.model.frame_bounds import frame_error_bound
+from gbump.model.spec.fragment import fragment_stage_fixed
+from gbump.model.spec.frame_bounds import frame_error_bound
 from gbump.model.image_io import read_image
 from gbump.model.metrics import compare_images, error_image
-from gbump.model.records import check_stream
-from gbump.model.render import build_frame, compose, render_frame, render_scene
-from gbump.model.scene import load_scene, parse_scene
+from gbump.model.spec.records import check_stream
+from gbump.model.pipeline.render import build_frame, compose, render_frame, render_scene
+from gbump.model.scene.description import load_scene, parse_scene
 
 SIZE = (96, 72)
 CONFIGS = {
@@ -168,7 +168,7 @@ def test_cli_writes_exr_and_error_image(tmp_path):
 
 
 def test_two_halves_give_one_result(monkeypatch):
-    import gbump.model.render as render
+    import gbump.model.pipeline.render as render
 
     frame = build_frame(load_scene("torus-spheres"), EngineConfig(), SIZE)
     whole = render_frame(frame, "fixed")

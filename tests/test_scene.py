@@ -8,14 +8,14 @@ import pytest
 
 from gbump.model.config import EngineConfig
 from gbump.model.errors import SceneError
-from gbump.model.geometry import bump_frames
-from gbump.model.heightfield import cylinder_normals, normals_from_heights, sphere_caps
+from gbump.model.pipeline.geometry import bump_frames
+from gbump.model.scene.heightfield import cylinder_normals, normals_from_heights, sphere_caps
 from gbump.model.image_io import write_image
-from gbump.model.mesh import cylinder, rectangle, sphere, teapot, torus
-from gbump.model.obj import parse_obj
-from gbump.model.prepare import prepare_scene
-from gbump.model.scene import BUILTIN_SCENES, load_scene, parse_scene
-from gbump.model.teapot_data import PATCHES, VERTICES
+from gbump.model.scene.mesh import cylinder, rectangle, sphere, teapot, torus
+from gbump.model.scene.obj import parse_obj
+from gbump.model.pipeline.prepare import prepare_scene
+from gbump.model.scene.description import BUILTIN_SCENES, load_scene, parse_scene
+from gbump.model.scene.teapot_data import PATCHES, VERTICES
 
 MINIMAL = """
 [camera]
@@ -135,7 +135,7 @@ def test_obj_scene_with_degenerate_triangles(tmp_path):
     (tmp_path / "s.toml").write_text("[camera]\nposition = [0, 0, 4]\nup = [0, 1, 0]\n"
                                      "[[light]]\ntype = \"distant\"\ndirection = [0, 0, 1]\n"
                                      "[[object]]\nmesh = \"obj\"\nfile = \"m.obj\"\ncull = false\n")
-    from gbump.model.render import render_scene
+    from gbump.model.pipeline.render import render_scene
     result = render_scene(load_scene(tmp_path / "s.toml"), EngineConfig(), "fixed", (32, 32))
     assert result.stats["zero_area"] == 1 and result.stats["degenerate_uv"] == 1
     assert result.stats["drawn"] == 2
@@ -201,7 +201,7 @@ def test_height_map_from_image(tmp_path):
 
 
 def test_repeat_and_filters():
-    from gbump.model.bumpmap import BumpMap
+    from gbump.model.scene.bumpmap import BumpMap
 
     values = np.zeros((2, 2, 3))
     values[..., 2] = 1.0

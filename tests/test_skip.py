@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from gbump.model.bounds import fragment_error_bound
+from gbump.model.spec.bounds import fragment_error_bound
 from gbump.model.config import EngineConfig
-from gbump.model.fixedpoint import decode_signed, signed_code
-from gbump.model.fragment import fetch_normals, fragment_stage_fixed
-from gbump.model.records import FragmentStream
-from gbump.model.skip import cull_lights, tile_cones, triangle_cones
-from gbump.testbench.stimulus import random_stream
+from gbump.model.spec.fixedpoint import decode_signed, signed_code
+from gbump.model.spec.fragment import fetch_normals, fragment_stage_fixed
+from gbump.model.spec.records import FragmentStream
+from gbump.model.skip.cones import cull_lights, tile_cones, triangle_cones
+from gbump.testbench.simulation.stimulus import random_stream
 
 
 def cone_normals(rng, count, cos_theta):

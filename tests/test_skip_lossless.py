@@ -7,12 +7,12 @@ import pytest
 
 from cosim_testing import CONFIGS, verilator
 from gbump.__main__ import main
-from gbump.model.builtin_scenes import BUILTIN_SCENES
+from gbump.model.scene.builtin import BUILTIN_SCENES
 from gbump.model.config import EngineConfig
-from gbump.model.frame_skip import cone_tile, light_cycles, map_cones
-from gbump.model.prepare import prepare_scene
-from gbump.model.render import build_frame, render_frame
-from gbump.model.scene import load_scene, parse_scene
+from gbump.model.skip.frame import cone_tile, light_cycles, map_cones
+from gbump.model.pipeline.prepare import prepare_scene
+from gbump.model.pipeline.render import build_frame, render_frame
+from gbump.model.scene.description import load_scene, parse_scene
 
 SIZE = (48, 36)
 

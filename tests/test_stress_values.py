@@ -11,15 +11,15 @@ from hypothesis import strategies as st
 from cosim_testing import DEFAULT, verilator
 from gbump.__main__ import main
 from gbump.model.errors import GbumpError, SceneError
-from gbump.model.fixedpoint import signed_code
-from gbump.model.fragment import fragment_stage_fixed
+from gbump.model.spec.fixedpoint import signed_code
+from gbump.model.spec.fragment import fragment_stage_fixed
 from gbump.model.image_io import write_image
-from gbump.model.palette import build_palette
-from gbump.model.power_table import power_table
-from gbump.model.quantize import quantize_stream
-from gbump.model.scene import parse_scene
-from gbump.testbench.stimulus import random_float_stream, unit
-from gbump.testbench.width_audit import audit_stream, overflows
+from gbump.model.spec.palette import build_palette
+from gbump.model.spec.power_table import power_table
+from gbump.model.spec.quantize import quantize_stream
+from gbump.model.scene.description import parse_scene
+from gbump.testbench.simulation.stimulus import random_float_stream, unit
+from gbump.testbench.simulation.width_audit import audit_stream, overflows
 from hdl_testing import code_stream
 from stress_testing import check_frame, write_scene
 

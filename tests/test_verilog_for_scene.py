@@ -8,9 +8,9 @@ import pytest
 from cosim_testing import MINIMAL
 from gbump.__main__ import main
 from gbump.model.config import EngineConfig
-from gbump.model.scene import load_scene
-from gbump.testbench.pysim import PysimEngine
-from gbump.testbench.scene_hardware import gate_comparison, scene_hardware
+from gbump.model.scene.description import load_scene
+from gbump.testbench.simulation.pysim import PysimEngine
+from gbump.testbench.gates.scene_hardware import gate_comparison, scene_hardware
 
 
 def test_the_reduced_engine_renders_the_scene_bit_for_bit():

@@ -4,9 +4,9 @@ Each engine is a small module with an :class:`~.base.Engine`: how it forms
 the perturbed normal and the light vectors from the rasterizer's
 per-fragment attributes (:mod:`.attributes`), and its documented
 arithmetic per fragment (:mod:`.ops`). ``ENGINES`` holds them by name;
-:func:`render_engine` renders a :class:`~gbump.model.render.Frame` with one
+:func:`render_engine` renders a :class:`~gbump.model.pipeline.render.Frame` with one
 of them. The Gouraud bump engine itself renders through
-``gbump.model.render`` (its ``fixed`` and ``float`` modes); its cost is
+``gbump.model.pipeline.render`` (its ``fixed`` and ``float`` modes); its cost is
 :func:`.gouraud.gouraud_ops`. ``docs/engines.md`` describes each engine.
 """
 
@@ -16,10 +16,10 @@ import time
 
 import numpy as np
 
-from . import blinn, d3d6, harmony, sgi, texram, visa, visa_quaternion
-from .attributes import FragmentAttributes
-from .base import Engine, engine_colors
-from .gouraud import NAME as GOURAUD
+from gbump.model.engines import blinn, d3d6, harmony, sgi, texram, visa, visa_quaternion
+from gbump.model.engines.attributes import FragmentAttributes
+from gbump.model.engines.base import Engine, engine_colors
+from gbump.model.engines.gouraud import NAME as GOURAUD
 
 __all__ = ["ENGINES", "ENGINE_NAMES", "GOURAUD", "Engine", "FragmentAttributes", "render_engine"]
 
@@ -36,7 +36,7 @@ def render_engine(frame, name: str, attrs: FragmentAttributes | None = None):
     ``attrs``, if given, are the frame's attributes already gathered (several
     engines on one frame share them).
     """
-    from ..render import RenderResult, compose
+    from gbump.model.pipeline.render import RenderResult, compose
 
     if name not in ENGINES:
         raise ValueError(f"engine must be one of {', '.join(ENGINES)}, not {name!r}")

@@ -2,7 +2,7 @@
 
 The surveyed engines (section 3 of the paper) all shade per fragment from
 attributes interpolated over the triangle. :class:`FragmentAttributes`
-gathers them once for a :class:`~gbump.model.render.Frame`, in float64, with
+gathers them once for a :class:`~gbump.model.pipeline.render.Frame`, in float64, with
 the same coverage and visibility as the Gouraud bump engine and the ``ideal``
 rendering (one rasterization):
 
@@ -17,7 +17,7 @@ rendering (one rasterization):
   ``ideal`` rendering), the texel, the material;
 - per vertex: the unit surface derivatives ``Pu``, ``Pv`` (the mean
   direction of the adjacent triangles' derivatives along u and v) and the
-  orthonormal tangent frame of :func:`~gbump.model.geometry.vertex_frames`.
+  orthonormal tangent frame of :func:`~gbump.model.pipeline.geometry.vertex_frames`.
 
 Heights in a bump map are in units of one tile's side (Equation 2 in tile
 coordinates), so every engine takes ``Pu`` and ``Pv`` at unit length: their
@@ -30,8 +30,8 @@ from functools import cached_property
 
 import numpy as np
 
-from ..geometry import vertex_frames
-from ..lighting import opengl_lighting
+from gbump.model.pipeline.geometry import vertex_frames
+from gbump.model.scene.lighting import opengl_lighting
 
 __all__ = ["FragmentAttributes", "unit", "unit_or", "dot", "accumulate", "world_lighting"]
 

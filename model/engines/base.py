@@ -7,9 +7,9 @@ from typing import Callable
 
 import numpy as np
 
-from ..fragment import combine_float
-from .attributes import FragmentAttributes
-from .ops import Ops
+from gbump.model.spec.fragment import combine_float
+from gbump.model.engines.attributes import FragmentAttributes
+from gbump.model.engines.ops import Ops
 
 __all__ = ["Engine", "OTHER_LIGHTS", "engine_colors", "slopes"]
 

@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .attributes import unit, unit_or, world_lighting
-from .base import Engine, slopes
-from .ops import CROSS, LOOKUP, NORMALIZE, PIXEL_LIGHT_TERMS, TEXTURE, VIEW_VECTOR, OpCount, Ops, interpolated
+from gbump.model.engines.attributes import unit, unit_or, world_lighting
+from gbump.model.engines.base import Engine, slopes
+from gbump.model.engines.ops import CROSS, LOOKUP, NORMALIZE, PIXEL_LIGHT_TERMS, TEXTURE, VIEW_VECTOR, OpCount, Ops, interpolated
 
 
 def shade(attrs):

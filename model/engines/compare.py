@@ -14,11 +14,11 @@ import math
 import time
 from dataclasses import dataclass
 
-from ..metrics import compare_images
-from ..render import RenderResult, build_frame, render_frame
-from . import ENGINES, FragmentAttributes, render_engine
-from .gouraud import NAME as GOURAUD, TITLE as GOURAUD_TITLE, gouraud_ops
-from .ops import Ops
+from gbump.model.metrics import compare_images
+from gbump.model.pipeline.render import RenderResult, build_frame, render_frame
+from gbump.model.engines import ENGINES, FragmentAttributes, render_engine
+from gbump.model.engines.gouraud import NAME as GOURAUD, TITLE as GOURAUD_TITLE, gouraud_ops
+from gbump.model.engines.ops import Ops
 
 __all__ = ["EngineRow", "Comparison", "compare_engines", "format_table", "ops_table", "ops_breakdown"]
 
@@ -121,7 +121,7 @@ def format_table(comparison: Comparison) -> str:
 
 def ops_table(cfg=None) -> str:
     """Every engine's documented cost (the Gouraud engine's for ``cfg``, default the paper's) as markdown."""
-    from ..config import EngineConfig
+    from gbump.model.config import EngineConfig
 
     lines = ["| engine | per fragment | per fragment and light | other lights | outside the fragment loop |",
              "|---|---|---|---|---|"]
@@ -136,7 +136,7 @@ def ops_table(cfg=None) -> str:
 
 def ops_breakdown(cfg=None) -> str:
     """Each engine's cost term by term, one markdown list item per engine."""
-    from ..config import EngineConfig
+    from gbump.model.config import EngineConfig
 
     def terms(items):
         return "; ".join(f"{label} ({count.text()})" for label, count in items) or "nothing"

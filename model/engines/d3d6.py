@@ -34,9 +34,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .attributes import unit
-from .base import Engine
-from .ops import LOOKUP, TEXTURE, OpCount, Ops, interpolated
+from gbump.model.engines.attributes import unit
+from gbump.model.engines.base import Engine
+from gbump.model.engines.ops import LOOKUP, TEXTURE, OpCount, Ops, interpolated
 
 __all__ = ["ENGINE", "ENV_MAP_SIZE", "environment_maps", "sample_map", "map_coordinate", "coordinate_derivative"]
 

@@ -13,9 +13,9 @@ modes); its arithmetic per fragment follows from the configuration:
 
 from __future__ import annotations
 
-from ..config import EngineConfig
-from ..records import interpolates
-from .ops import DOT, LOOKUP, POWER, TEXTURE, OpCount, Ops, interpolated
+from gbump.model.config import EngineConfig
+from gbump.model.spec.records import interpolates
+from gbump.model.engines.ops import DOT, LOOKUP, POWER, TEXTURE, OpCount, Ops, interpolated
 
 __all__ = ["NAME", "TITLE", "gouraud_ops"]
 

@@ -18,9 +18,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .attributes import unit, accumulate
-from .base import Engine
-from .ops import BLEND, DOT, LOOKUP, NORMALIZE, POWER, TEXTURE, OpCount, Ops, interpolated
+from gbump.model.engines.attributes import unit, accumulate
+from gbump.model.engines.base import Engine
+from gbump.model.engines.ops import BLEND, DOT, LOOKUP, NORMALIZE, POWER, TEXTURE, OpCount, Ops, interpolated
 
 
 def shade(attrs):

@@ -20,9 +20,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .attributes import accumulate, unit
-from .base import Engine
-from .ops import BLEND, DOT, LOOKUP, NORMALIZE, POWER, TEXTURE, Ops, interpolated
+from gbump.model.engines.attributes import accumulate, unit
+from gbump.model.engines.base import Engine
+from gbump.model.engines.ops import BLEND, DOT, LOOKUP, NORMALIZE, POWER, TEXTURE, Ops, interpolated
 
 
 def tangent_space(frame, vectors):

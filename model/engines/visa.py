@@ -15,9 +15,9 @@ about 30°) the bumps jump at the shared edge. The lighting is per pixel.
 
 from __future__ import annotations
 
-from .attributes import unit, world_lighting
-from .base import Engine
-from .ops import LOOKUP, NORMALIZE, PIXEL_LIGHT_TERMS, TEXTURE, VIEW_VECTOR, OpCount, Ops, interpolated
+from gbump.model.engines.attributes import unit, world_lighting
+from gbump.model.engines.base import Engine
+from gbump.model.engines.ops import LOOKUP, NORMALIZE, PIXEL_LIGHT_TERMS, TEXTURE, VIEW_VECTOR, OpCount, Ops, interpolated
 
 __all__ = ["ENGINE", "perturbation"]
 

@@ -18,10 +18,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .attributes import dot, unit, world_lighting
-from .base import Engine
-from .ops import LOOKUP, NORMALIZE, PIXEL_LIGHT_TERMS, TEXTURE, VIEW_VECTOR, OpCount, Ops, interpolated
-from .visa import perturbation
+from gbump.model.engines.attributes import dot, unit, world_lighting
+from gbump.model.engines.base import Engine
+from gbump.model.engines.ops import LOOKUP, NORMALIZE, PIXEL_LIGHT_TERMS, TEXTURE, VIEW_VECTOR, OpCount, Ops, interpolated
+from gbump.model.engines.visa import perturbation
 
 __all__ = ["ENGINE", "frame_quaternions", "quaternion_axes"]
 

@@ -27,7 +27,7 @@ from amaranth.lib.wiring import In
 from gbump.hdl.blend import LATENCY, BlendingUnit
 from gbump.hdl.layouts import op_layout
 
-from .stream_rules import stream_rule
+from gbump.testbench.formal.stream_rules import stream_rule
 
 __all__ = ["BlendProperties"]
 

@@ -27,7 +27,7 @@ from amaranth.lib.wiring import In
 from gbump.hdl.layouts import normal_fragment_layout, state_layout
 from gbump.hdl.light_loop import LightLoop
 
-from .stream_rules import stream_rule
+from gbump.testbench.formal.stream_rules import stream_rule
 
 __all__ = ["LightLoopProperties"]
 

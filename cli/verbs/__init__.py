@@ -1,0 +1,1 @@
+"""The verbs of the ``gbump`` command line, one module each."""

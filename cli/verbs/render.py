@@ -1,0 +1,108 @@
+"""``gbump render``: render a scene in one of the three modes, write it, compare modes."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+
+from gbump.model.engines import ENGINE_NAMES, GOURAUD, render_engine
+from gbump.model.errors import GbumpError
+
+from gbump.common import Progress, add_config_option, config_from_args, parse_size
+
+NAME = "render"
+HELP = "render a scene (built-in name or TOML file) with the fixed engine, its float twin or the ideal reference"
+
+MODES = ("fixed", "float", "ideal")
+
+
+def add_arguments(parser):
+    parser.add_argument("scene", metavar="SCENE", help="a built-in scene name or a scene file (TOML)")
+    parser.add_argument("--mode", choices=MODES, default="fixed", help="rendering (default: fixed)")
+    parser.add_argument("--engine", choices=ENGINE_NAMES, default=GOURAUD,
+                        help="bump engine: gouraud (this one, in --mode; the default) or a surveyed one, "
+                             "a float model (docs/engines.md)")
+    parser.add_argument("--size", type=parse_size, default=(640, 480), metavar="WxH", help="frame size (default 640x480)")
+    add_config_option(parser)
+    parser.add_argument("-o", "--out", metavar="OUT", help="write the image (any format OpenImageIO writes: .png, .exr, .tif)")
+    parser.add_argument("--compare", choices=MODES, metavar="MODE", help="also render MODE and report the error metrics")
+    parser.add_argument("--error-image", metavar="FILE", help="with --compare: write |a - b| x 8 as an image")
+    parser.add_argument("--json", action="store_true",
+                        help="print one JSON object with counts, seconds, metrics and what was skipped")
+    parser.add_argument("--no-skip", action="store_true",
+                        help="turn off the lossless skips (per-triangle light culling, the fragment stage's shortcuts)")
+
+
+def run(args) -> int:
+    from gbump.model.spec.frame_bounds import frame_error_bound
+    from gbump.model.image_io import write_image
+    from gbump.model.metrics import compare_images, error_image
+    from gbump.model.pipeline.prepare import prepare_scene
+    from gbump.model.pipeline.render import build_frame, render_frame
+    from gbump.model.scene.description import load_scene
+
+    if args.error_image and not args.compare:
+        raise GbumpError("--error-image needs --compare MODE")
+    cfg = config_from_args(args)
+    scene = load_scene(args.scene)
+    start = time.perf_counter()
+    prepared = prepare_scene(scene, cfg)
+    assets = time.perf_counter() - start
+    with Progress(f"render {scene.name}", 1000) as bar:
+        def advance(done, total):
+            bar.advance(int(1000 * done / max(total, 1)) - bar.done)
+
+        frame = build_frame(prepared, size=args.size, progress=advance)
+    if args.engine == GOURAUD:
+        result = render_frame(frame, args.mode, skip=not args.no_skip)
+    else:
+        result = render_engine(frame, args.engine)
+    report = {
+        "scene": scene.name, "engine": args.engine, "mode": result.mode, "size": list(args.size),
+        "fragments": result.stats["fragments"],
+        "triangles": {
+            **{key: result.stats[key] for key in ("triangles", "drawn", "culled", "clipped_out", "degenerate_uv")},
+            "skipped": result.stats["zero_area"] + result.stats["zero_area_window"],
+        },
+        "seconds": {"assets": round(assets, 6), **{key: round(value, 6) for key, value in result.timings.items()}},
+    }
+    if "skip" in result.stats:
+        report["skip"] = result.stats["skip"]
+    if args.out:
+        write_image(args.out, result.image, result.color_max if result.mode == "fixed" else None)
+        report["out"] = args.out
+    if args.compare:
+        other = render_frame(frame, args.compare)
+        a_max = result.color_max if result.mode == "fixed" else None
+        b_max = other.color_max if args.compare == "fixed" else None
+        metrics = compare_images(result.image, other.image, a_max, b_max)
+        if math.isinf(metrics["psnr_db"]):
+            metrics["psnr_db"] = None  # equal images; JSON has no infinity
+        report["compare"] = {"mode": args.compare, **metrics}
+        if {result.mode, args.compare} == {"fixed", "float"}:
+            bound = frame_error_bound(cfg, scene, result.stats["dda_max_steps"])
+            report["compare"]["bound_lsb"] = bound * 255 / cfg.color_max
+        if args.error_image:
+            write_image(args.error_image, error_image(result.image, other.image, a_max, b_max))
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        _print(report)
+    return 0
+
+
+def _print(report):
+    t = report["triangles"]
+    print(f"{report['scene']}: {report['mode']} {report['size'][0]}x{report['size'][1]}, "
+          f"{report['fragments']} fragments, {t['drawn']} of {t['triangles']} triangles drawn "
+          f"({t['culled']} culled, {t['clipped_out']} clipped, {t['skipped']} zero-area skipped), "
+          f"{report['seconds']['frame']:.3f} s")
+    if "compare" in report:
+        c = report["compare"]
+        bound = f", bound {c['bound_lsb']:.2f}" if "bound_lsb" in c else ""
+        psnr = "inf" if c["psnr_db"] is None else f"{c['psnr_db']:.2f}"
+        print(f"against {c['mode']}: PSNR {psnr} dB, max {c['max_abs_lsb']:.2f} LSB{bound}, "
+              f"mean {c['mean_abs_lsb']:.3f} LSB, {c['differing_pixels']} of {c['pixels']} pixels differ")
+    if "out" in report:
+        print(f"wrote {report['out']}")

@@ -1,0 +1,64 @@
+"""Attributes at fragments: screen-linear and perspective-correct, span by span.
+
+Along a span every edge function grows by a constant per pixel, so any
+screen-linear attribute, and the numerator and denominator of any
+perspective-correct one, is a span's value plus a constant step per pixel.
+These functions evaluate that once per span and expand it to the
+fragments, which costs a few array passes per fragment.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gbump.model.pipeline.raster import Fragments, Setup, Spans
+
+__all__ = ["span_edges", "linear_attribute", "perspective_attribute"]
+
+
+def span_edges(setup: Setup, spans: Spans):
+    """Edge functions (R, 3) at each span's first pixel centre and their step (R, 3) per pixel."""
+    s, h, p = setup, setup.half, spans.piece
+    xc = ((2 * spans.x0 + 1) * h)[:, None]
+    yc = ((2 * spans.y + 1) * h)[:, None]
+    start = s.edge_a[p] * xc + s.edge_b[p] * yc + s.edge_c[p]
+    return start.astype(np.float64), (2 * h * s.edge_a[p]).astype(np.float64)
+
+
+def _expand(frags: Fragments, spans: Spans, start, step):
+    """Per fragment, component-major (C, N): ``start[row] + (x − x0[row]) · step[row]``."""
+    offset = (frags.x - spans.x0.take(frags.row)).astype(np.float64)
+    start, step = np.ascontiguousarray(start.T), np.ascontiguousarray(step.T)
+    out = np.empty((len(start), len(frags.x)))
+    for c in range(len(start)):
+        np.multiply(step[c].take(frags.row), offset, out=out[c])
+        out[c] += start[c].take(frags.row)
+    return out
+
+
+def linear_attribute(setup: Setup, spans: Spans, frags: Fragments, corner_values, edges=None):
+    """Σ_k λ_k · value_k (N, C), λ the window-space barycentrics; ``corner_values`` (S, 3, C)."""
+    f0, df = edges if edges is not None else span_edges(setup, spans)
+    values = corner_values[spans.piece]
+    area = setup.area[spans.piece].astype(np.float64)[:, None]
+    start = np.einsum("rk,rkc->rc", f0, values) / area
+    step = np.einsum("rk,rkc->rc", df, values) / area
+    return _expand(frags, spans, start, step).T
+
+
+def perspective_attribute(setup: Setup, spans: Spans, frags: Fragments, corner_values, edges=None):
+    """The perspective-correct interpolation (N, C) of ``corner_values`` (S, 3, C).
+
+    ``Σ_k (λ_k/w_k) value_k / Σ_k (λ_k/w_k)``: the value linear over the
+    triangle in eye space, at the pixel centre. Where every piece has equal
+    w at its corners (orthographic views) that is the screen-linear value.
+    """
+    if np.all(setup.w == setup.w[:, :1]):
+        return linear_attribute(setup, spans, frags, corner_values, edges)
+    f0, df = edges if edges is not None else span_edges(setup, spans)
+    inv_w = 1.0 / setup.w[spans.piece]
+    values = np.concatenate([corner_values[spans.piece], np.ones((len(spans.piece), 3, 1))], axis=2)
+    start = np.einsum("rk,rkc->rc", f0 * inv_w, values)
+    step = np.einsum("rk,rkc->rc", df * inv_w, values)
+    out = _expand(frags, spans, start, step)
+    return (out[:-1] / out[-1]).T

@@ -1,0 +1,119 @@
+"""Scene assets, built once per scene and configuration: meshes in world space,
+bump maps, textures and (palette mode) the bump palette.
+
+These are what a driver prepares before drawing frames (like uploading
+textures and building mipmaps), so the benchmark times them apart from the
+frame. Errors that depend on the configuration are raised here, naming the
+scene file and key.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+
+import numpy as np
+
+from gbump.model.scene.bumpmap import BumpMap, Map2D, make_bump_map, make_texture
+from gbump.model.config import EngineConfig
+from gbump.model.errors import SceneError
+from gbump.model.pipeline.geometry import SceneGeometry, bump_frames, vertex_tangents
+from gbump.model.scene.mesh import Mesh, cylinder, rectangle, sphere, teapot, torus
+from gbump.model.scene.obj import read_obj
+from gbump.model.spec.palette import Palette, build_palette
+from gbump.model.scene.description import Scene
+
+__all__ = ["PreparedScene", "prepare_scene", "object_mesh"]
+
+_PALETTES: dict[str, Palette] = {}
+
+
+@dataclass
+class PreparedScene:
+    """Attributes: ``scene``, ``cfg``, ``geometry`` (SceneGeometry), ``frames`` (per-triangle
+    T, B, N, zero_area, degenerate_uv), ``tangents`` (per-vertex u and v directions),
+    ``bump_maps`` and ``textures`` (per object); in palette mode ``palettes`` (one
+    per distinct bump map), ``palette_of`` (each object's palette) and
+    ``palette_indices`` (each object's map as flat palette indices)."""
+
+    scene: Scene
+    cfg: EngineConfig
+    geometry: SceneGeometry
+    frames: tuple
+    tangents: tuple
+    bump_maps: list[BumpMap]
+    textures: list[Map2D | None]
+    palettes: list[Palette] | None
+    palette_of: list[int] | None
+    palette_indices: list[np.ndarray] | None
+
+
+def object_mesh(obj, scene: Scene) -> Mesh:
+    spec, where = obj.mesh, f"{scene.source}: key '{obj.key}'"
+    p = spec.params
+    segments = f"{scene.source}: key '{obj.key}.segments'"
+    if spec.kind == "obj":
+        mesh = read_obj(scene.base_dir / spec.file)
+    elif spec.kind == "teapot":
+        mesh = teapot(p["density"], f"{scene.source}: key '{obj.key}.density'")
+    else:
+        maker = {"sphere": lambda: sphere(p["radius"], *p["segments"], where=segments),
+                 "torus": lambda: torus(p["major"], p["minor"], *p["segments"], where=segments),
+                 "cylinder": lambda: cylinder(p["radius"], p["height"], *p["segments"], where=segments),
+                 "rectangle": lambda: rectangle(p["width"], p["height"], *p["segments"], where=segments)}
+        mesh = maker[spec.kind]()
+    return mesh.transformed(obj.transform).check(where)
+
+
+def _check(scene: Scene, cfg: EngineConfig):
+    bump = scene.bump_lights
+    if len(bump) > cfg.n_lights:
+        raise SceneError(f"{scene.source}: key 'light': {len(bump)} bump lights (distant, bump = true), "
+                         f"but the engine has {cfg.n_lights} light slots (n_lights)")
+    if cfg.normal_source == "palette":
+        for obj in scene.objects:
+            if obj.bump.filter != "nearest":
+                raise SceneError(f"{scene.source}: key '{obj.key}.bump.filter': palette mode "
+                                 f"(normal_source = 'palette') takes nearest filtering only, not {obj.bump.filter!r}")
+
+
+def prepare_scene(scene: Scene, cfg: EngineConfig) -> PreparedScene:
+    _check(scene, cfg)
+    meshes = [object_mesh(obj, scene) for obj in scene.objects]
+    offsets = np.cumsum([0] + [len(m.positions) for m in meshes])
+    geo = SceneGeometry(
+        positions=np.concatenate([m.positions for m in meshes]),
+        normals=np.concatenate([m.normals for m in meshes]),
+        uvs=np.concatenate([m.uvs for m in meshes]),
+        triangles=np.concatenate([m.triangles + o for m, o in zip(meshes, offsets)]).astype(np.int64),
+        vertex_object=np.repeat(np.arange(len(meshes)), [len(m.positions) for m in meshes]),
+        triangle_object=np.repeat(np.arange(len(meshes)), [len(m.triangles) for m in meshes]),
+        objects=list(scene.objects),
+    )
+    frames = bump_frames(geo.positions, geo.uvs, geo.triangles)
+    tangents = vertex_tangents(geo.positions, geo.triangles, frames)
+    where = [f"{scene.source}: {obj.key}" for obj in scene.objects]
+    maps = [make_bump_map(obj.bump, scene.base_dir, w + ".bump") for obj, w in zip(scene.objects, where)]
+    textures = [make_texture(obj.material, scene.base_dir, w + ".material") for obj, w in zip(scene.objects, where)]
+    palettes = palette_of = indices = None
+    if cfg.normal_source == "palette":
+        keys = [_map_key(cfg, m) for m in maps]
+        distinct = list(dict.fromkeys(keys))
+        palettes = [_palette(cfg, key, maps[keys.index(key)]) for key in distinct]
+        palette_of = [distinct.index(key) for key in keys]
+        indices = [palettes[p].indices.reshape(-1) for p in palette_of]
+    return PreparedScene(scene, cfg, geo, frames, tangents, maps, textures, palettes, palette_of, indices)
+
+
+def _map_key(cfg, bump: BumpMap) -> str:
+    digest = hashlib.sha256(bump.values.tobytes()).hexdigest()
+    return f"{digest}/{bump.values.shape}/{cfg.palette_index_bits}/{cfg.normal_bits}"
+
+
+def _palette(cfg, key, bump: BumpMap) -> Palette:
+    """The palette of one bump map (each map gets its own, selected per triangle), cached."""
+    if key not in _PALETTES:
+        if len(_PALETTES) > 16:
+            _PALETTES.clear()
+        _PALETTES[key] = build_palette(cfg, bump.values)
+    return _PALETTES[key]

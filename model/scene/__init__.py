@@ -1,0 +1,1 @@
+"""What is drawn: scene files, meshes, OBJ, bump maps and textures, camera and lights."""

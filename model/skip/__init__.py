@@ -1,0 +1,1 @@
+"""What a scene does not need, dropped without changing a single output bit."""

@@ -1,0 +1,244 @@
+"""The fixed-point fragment stage, computed only where it can change a bit.
+
+``fragment_stage_fast(stream, stats)`` returns exactly what
+``fragment_stage_fixed`` (the specification, ``model/spec/fragment.py``) returns,
+colours and event counts alike, from the same stage functions. The
+specification evaluates every light slot on every fragment and masks the
+disabled ones, which keeps it short; this stage skips the work whose result
+is known:
+
+``enabled_only``
+    a light slot is evaluated only on the fragments where it is enabled:
+    lights culled per triangle (``model/skip/cones.py``), triangles whose lights are
+    all off, fragments the configuration's ``skip_unperturbed`` passes unlit;
+``unit_k``
+    the k multiply is left out where k is 1.0 or more (``k`` saturates to 1.0,
+    and ``round(I · 2**(kb-1) / 2**(kb-1))`` is ``I``);
+``black_colour``
+    a unit's power-table look-up, k multiply and colour product are left out
+    on fragments whose light colour (light × material colour) is black: the
+    term is 0. The dot product still runs when event counts are wanted, as the
+    clamp counts need it.
+
+``fast_path_work(stream)`` counts the fragment-light operations each of
+these saves against the specification.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gbump.model.config import EngineConfig
+from gbump.model.spec.fragment import (STAT_NAMES, combine_fixed, diffuse_intensity, fetch_normals, interpolate_vector,
+                       light_enables, modulate_k, per_light_fields, power_address, specular_intensity,
+                       unperturbed_mask)
+from gbump.model.spec.records import FragmentStream, check_stream
+
+__all__ = ["FAST_PATHS", "fragment_stage_fast", "fast_path_work", "unperturbed_fragments", "fragments_per_triangle"]
+
+FAST_PATHS = ("enabled_only", "unit_k", "black_colour")
+
+_CHUNK = 1 << 18
+# Below this share of enabled fragments a light slot is worth gathering; above it, masking is cheaper.
+_GATHER_SHARE = 0.8
+
+
+def fragment_stage_fast(stream: FragmentStream, stats: dict | None = None, paths=FAST_PATHS):
+    """Colours (N, 3) uint16, equal bit for bit to ``fragment_stage_fixed(stream, stats)``.
+
+    ``paths`` names the shortcuts taken (a subset of :data:`FAST_PATHS`; none
+    gives the specification's work, for measuring what each saves).
+    """
+    check_stream(stream)
+    unknown = set(paths) - set(FAST_PATHS)
+    if unknown:
+        raise ValueError(f"unknown fast paths {sorted(unknown)}; known: {', '.join(FAST_PATHS)}")
+    cfg, frags = stream.cfg, stream.fragments
+    out = np.empty((len(frags), 3), dtype=np.uint16)
+    if stats is not None:
+        for name in STAT_NAMES:
+            stats.setdefault(name, 0)
+        stats.setdefault("lights_enabled", [0] * (cfg.n_lights + 1))
+    tri = per_light_fields(stream.triangles, cfg.n_lights)
+    for start in range(0, len(frags), _CHUNK):
+        part = frags[start:start + _CHUNK]
+        out[start:start + len(part)] = _chunk(stream, tri, part, stats, frozenset(paths))
+    return out
+
+
+def _count(stats, name, mask):
+    if stats is not None:
+        stats[name] += int(np.count_nonzero(mask))
+
+
+class _Slot:
+    """One light slot's operands on the fragments it is evaluated on.
+
+    ``rows`` is None when the whole chunk is evaluated, ``mask`` then marks the
+    enabled fragments (None: all of them); otherwise ``rows`` are the gathered
+    enabled fragments' indices.
+    """
+
+    def __init__(self, cfg, tri, i, t, normals, bary, on, count, gather):
+        self.rows = np.flatnonzero(on) if gather else None
+        pick = slice(None) if self.rows is None else self.rows
+        self.mask = on if self.rows is None and count < len(on) else None
+        self.t = t[pick]
+        self.normals = normals[:, pick]
+        self.bary = None if bary is None else bary[:, pick]
+        self.k = tri["k"][i].take(self.t)
+        self.counted = on if self.mask is not None else np.ones(len(self.t), bool)
+        self.cfg, self.tri, self.i = cfg, tri, i
+
+    def vector(self, name):
+        if self.bary is not None and name + "_vertex" in self.tri:
+            return interpolate_vector(self.cfg, self.tri[name + "_vertex"][self.i].take(self.t, axis=2), self.bary)
+        return self.tri[name][self.i].take(self.t, axis=1)
+
+    def dot(self, name):
+        v, b = self.vector(name), self.normals
+        out = b[0] * v[0]
+        part = b[1] * v[1]
+        out += part
+        out += np.multiply(b[2], v[2], out=part)
+        return out
+
+    def live(self, name):
+        """Indices (into the slot's fragments) whose colour is not black, or None for all of them."""
+        per_triangle = np.any(self.tri[name][self.i] != 0, axis=0)
+        if not len(self.t) or per_triangle[self.t[0]:self.t[-1] + 1].all():
+            return None  # fragments are ordered by triangle: no black one in the chunk's range
+        live = per_triangle.take(self.t)
+        if self.mask is not None:
+            live &= self.mask
+            if np.array_equal(live, self.mask):
+                return None
+        elif live.all():
+            return None
+        return np.flatnonzero(live)
+
+    def add_term(self, acc, intensity, name, live, unit_k):
+        """acc += (I·k) · colour on the slot's live, enabled fragments (``intensity`` already on ``live``)."""
+        if live is not None and not len(live):
+            return
+        t, k, mask = self.t, self.k, self.mask
+        if live is not None:
+            t, k, mask = t[live], k[live], None
+        colour = self.tri[name][self.i].take(t, axis=1)
+        modulated = _modulate(self.cfg, intensity, k, unit_k)
+        if mask is not None:
+            modulated = modulated * mask
+        term = np.multiply(colour, modulated, out=colour)   # the gathered colour is ours to overwrite
+        rows = self.rows if live is None else (live if self.rows is None else self.rows[live])
+        if rows is None:
+            acc += term
+        else:
+            acc[:, rows] += term
+
+
+def _modulate(cfg, intensity, k, unit_k):
+    """``modulate_k``; with the ``unit_k`` shortcut only where k is below 1.0 (elsewhere it is the identity)."""
+    if not unit_k:
+        return modulate_k(cfg, intensity, k)
+    below = k < cfg.k_one
+    if not below.any():
+        return intensity
+    if below.all():
+        return modulate_k(cfg, intensity, k)
+    out = intensity.copy()
+    out[below] = modulate_k(cfg, intensity[below], k[below])
+    return out
+
+
+def _wanted(live, stats) -> bool:
+    """Whether a unit's dot product must run: some colour is not black, or the clamp events are counted."""
+    return live is None or len(live) > 0 or stats is not None
+
+
+def _chunk(stream, tri, frags, stats, paths):
+    cfg = stream.cfg
+    t = frags["triangle"].astype(np.intp)
+    palette_of = tri["palette"].take(t) if cfg.normal_source == "palette" else None
+    normals = fetch_normals(cfg, frags, stream.palette, palette_of)
+    skip = unperturbed_mask(cfg, normals) if cfg.skip_unperturbed else np.zeros(len(frags), bool)
+    normals = np.ascontiguousarray(normals.T)
+    enabled = light_enables(cfg, tri["enable"].take(t), skip)
+    tables = np.asarray(stream.power_tables, dtype=np.int64)
+    bary = np.ascontiguousarray(frags["bary"].T, dtype=np.int64) if "bary" in frags.dtype.names else None
+    acc_d = np.zeros((3, len(frags)), dtype=np.int64)
+    acc_s = np.zeros((3, len(frags)), dtype=np.int64)
+    fast = "enabled_only" in paths
+    unit_k = "unit_k" in paths
+    black = "black_colour" in paths
+    for i in range(cfg.n_lights):
+        on = enabled[:, i]
+        count = int(np.count_nonzero(on)) if fast else -1
+        if count == 0:
+            continue
+        slot = _Slot(cfg, tri, i, t, normals, bary, on, count, fast and count < _GATHER_SHARE * len(on))
+        _count(stats, "k_saturate", slot.counted & (slot.k > cfg.k_one))
+        if cfg.diffuse_unit:
+            live = slot.live("diffuse_color") if black else None
+            if _wanted(live, stats):
+                fd = diffuse_intensity(cfg, slot.dot("light"), slot.counted, stats)
+                slot.add_term(acc_d, fd if live is None else fd[live], "diffuse_color", live, unit_k)
+        if cfg.specular_unit:
+            live = slot.live("specular_color") if black else None
+            if _wanted(live, stats):
+                addr = power_address(cfg, slot.dot("half"), slot.counted, stats)
+                # One table: a plain 1-D gather instead of a 2-D one.
+                table_of = slot.tri["power_table"].take(slot.t) if len(tables) > 1 else 0
+                if live is not None:
+                    addr = addr[live]
+                    table_of = table_of if len(tables) == 1 else table_of[live]
+                slot.add_term(acc_s, specular_intensity(cfg, tables, table_of, addr), "specular_color", live, unit_k)
+    if stats is not None:
+        stats["fragments"] += len(frags)
+        stats["skipped_unperturbed"] += int(np.count_nonzero(skip))
+        hist = np.bincount(enabled.sum(axis=1), minlength=cfg.n_lights + 1)
+        stats["lights_enabled"] = [a + int(b) for a, b in zip(stats["lights_enabled"], hist)]
+    return combine_fixed(cfg, frags["gouraud"].T, frags["texel"].T, acc_d, acc_s, stats).T
+
+
+# --- what the shortcuts save ------------------------------------------------------------------
+
+def unperturbed_fragments(stream: FragmentStream) -> np.ndarray:
+    """(N,) the fragments ``skip_unperturbed`` passes unlit (none without it)."""
+    cfg, frags = stream.cfg, stream.fragments
+    if not cfg.skip_unperturbed:
+        return np.zeros(len(frags), bool)
+    palette_of = stream.triangles["palette"][frags["triangle"]] if cfg.normal_source == "palette" else None
+    return unperturbed_mask(cfg, fetch_normals(cfg, frags, stream.palette, palette_of))
+
+
+def fragments_per_triangle(stream: FragmentStream, skipped=None):
+    """(T,) fragments of each triangle that blend, and (T,) those ``skip_unperturbed`` passes unlit."""
+    t = np.ascontiguousarray(stream.fragments["triangle"])
+    if skipped is None:
+        skipped = unperturbed_fragments(stream)
+    total = np.bincount(t, minlength=len(stream.triangles))
+    if not skipped.any():
+        return total, np.zeros_like(total)
+    passed = np.bincount(t[skipped], minlength=len(stream.triangles))
+    return total - passed, passed
+
+
+def _slot_enables(cfg, triangles):
+    return ((triangles["enable"][:, None].astype(np.int64) >> np.arange(cfg.n_lights)) & 1) == 1
+
+
+def fast_path_work(stream: FragmentStream, counts=None) -> dict:
+    """Fragment-light operations (one unit, one light, one fragment) of the specification,
+    and how many of them each shortcut of :func:`fragment_stage_fast` leaves out
+    (every shortcut on). ``counts`` is :func:`fragments_per_triangle`, if at hand."""
+    cfg: EngineConfig = stream.cfg
+    tri = stream.triangles
+    blending, _ = counts if counts is not None else fragments_per_triangle(stream)
+    units = [name for name, present in (("diffuse_color", cfg.diffuse_unit), ("specular_color", cfg.specular_unit))
+             if present]
+    evaluated = _slot_enables(cfg, tri) * blending[:, None]            # (T, n) per unit
+    total = len(stream.fragments) * cfg.n_lights * len(units)
+    unit_k = int((evaluated * (tri["k"] >= cfg.k_one)).sum()) * len(units)
+    black = sum(int((evaluated * ~np.any(tri[name] != 0, axis=-1)).sum()) for name in units)
+    return {"specification": total, "enabled_only": total - int(evaluated.sum()) * len(units),
+            "unit_k": unit_k, "black_colour": black}

@@ -1,0 +1,284 @@
+"""The fragment stage: the blending of bump colour onto the Gouraud colour.
+
+``fragment_stage_fixed`` is the specification of the RTL, bit for bit;
+``fragment_stage_float`` is the same algorithm in float64. Both follow the
+paper's equation
+
+    C = (C_g + Σ fd_i k_i Ld_i) · T + Σ fs_i k_i Ls_i      (diffuse-texture-specular)
+    C = (C_g + Σ (fd_i + fs_i) k_i Lc_i) · T               (texture-blend, classic)
+
+with ``fd_i = max(B·L_i, 0)`` and ``fs_i = max(B·H_i, 0)^s``. Every stage is a
+small function over whole arrays; the only Python loop runs over the light
+slots (at most 8), never over fragments. ``docs/numerics.md`` gives the format
+of every value and the error each stage adds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gbump.model.config import EngineConfig
+from gbump.model.spec.fixedpoint import mul_unorm, round_shift
+from gbump.model.spec.records import FloatFragmentStream, FragmentStream, check_stream
+
+__all__ = [
+    "fragment_stage_fixed", "fragment_stage_float", "fetch_normals", "raw_dot",
+    "diffuse_intensity", "power_address", "specular_intensity", "modulate_k",
+    "combine_fixed", "unperturbed_mask", "dot_value", "light_enables", "interpolate_vector",
+    "per_light_fields", "STAT_NAMES",
+]
+
+# Counters of the events the fixed stage can report (coverage for the testbenches).
+STAT_NAMES = (
+    "fragments", "skipped_unperturbed", "diffuse_clamp_zero", "diffuse_clamp_one",
+    "specular_clamp_zero", "power_addr_clamp", "k_saturate", "diffuse_saturate",
+    "final_saturate",
+)
+
+_CHUNK = 1 << 18  # fragments per pass: keeps the temporaries cache-sized
+
+
+# --- stages, fixed point --------------------------------------------------------------------
+
+def fetch_normals(cfg: EngineConfig, fragments, palette, palette_of=None):
+    """Bump normal codes (N, 3): the palette entry or the fragment's own normal.
+
+    ``palette`` is one (entries, 3) palette or several (P, entries, 3), of which
+    ``palette_of`` (N,) selects one per fragment.
+    """
+    if cfg.normal_source == "palette":
+        palette = np.asarray(palette, dtype=np.int64)
+        index = fragments["index"].astype(np.intp)
+        if palette.ndim == 2:
+            return palette[index]
+        return palette[np.zeros(len(index), np.intp) if palette_of is None else palette_of, index]
+    return fragments["normal"].astype(np.int64)
+
+
+def unperturbed_mask(cfg: EngineConfig, normals):
+    """Fragments whose normal is the unperturbed (0, 0, 1) code."""
+    top = cfg.normal_one - 1
+    return (normals[:, 0] == 0) & (normals[:, 1] == 0) & (normals[:, 2] == top)
+
+
+def raw_dot(normals, vectors):
+    """The exact product sum of the codes, per fragment (N, 3); ``dot_value`` scales it."""
+    return _dot3(normals.T, vectors.T)
+
+
+def _dot3(a, b):
+    """The same on component-major (3, N) arrays, the layout the whole stage uses inside."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def dot_value(cfg: EngineConfig, dot):
+    """The raw dot product rescaled to ``dot_frac_bits`` fraction bits of 1.0.
+
+    Codes carry 1.0 as ``2**(bits-1) - 1``, so the product of two codes is
+    ``B·V · (2**(nb-1) - 1)(2**(vb-1) - 1)``; multiplying by
+    ``1 + 2**-(nb-1) + 2**-(vb-1)`` (two shifted adds, arithmetic shifts)
+    turns that into ``B·V · 2**(nb+vb-2)`` up to a relative
+    ``2**-2(nb-1) + 2**-(nb+vb-2) + 2**-2(vb-1)``, always from below. The
+    sign is kept, so the clamps at 0 see the raw product's sign.
+    """
+    return dot + (dot >> (cfg.normal_bits - 1)) + (dot >> (cfg.vector_bits - 1))
+
+
+def diffuse_intensity(cfg: EngineConfig, dot, counted=None, stats=None):
+    """``fd = min(round(max(B·L, 0)), 1.0)`` in U1.f, from the raw dot product.
+
+    ``counted`` masks the fragments whose clamp events go into ``stats``.
+    """
+    fd = round_shift(np.maximum(dot_value(cfg, dot), 0), cfg.dot_frac_bits - cfg.intensity_frac_bits)
+    if stats is not None:
+        _count(stats, "diffuse_clamp_zero", counted & (dot < 0))
+        _count(stats, "diffuse_clamp_one", counted & (fd > cfg.intensity_one))
+    return np.minimum(fd, cfg.intensity_one)
+
+
+def power_address(cfg: EngineConfig, dot, counted=None, stats=None):
+    """Power-table address ``round(max(B·H, 0) · (2**a - 1))`` from the raw dot product,
+    saturated to the last entry."""
+    last = cfg.power_entries - 1
+    addr = round_shift(np.maximum(dot_value(cfg, dot), 0) * last, cfg.dot_frac_bits)
+    if stats is not None:
+        _count(stats, "specular_clamp_zero", counted & (dot < 0))
+        _count(stats, "power_addr_clamp", counted & (addr > last))
+    return np.minimum(addr, last)
+
+
+def specular_intensity(cfg: EngineConfig, tables, table_of, addr):
+    """``fs`` in U1.f: entry ``addr`` of power table ``table_of`` (U1.(d-1)), widened without loss."""
+    entries = np.asarray(tables, dtype=np.int64)[table_of, addr]
+    return entries << (cfg.intensity_frac_bits - cfg.power_data_bits + 1)
+
+
+def modulate_k(cfg: EngineConfig, intensity, k, counted=None, stats=None):
+    """``round(I · k)`` in U1.f; k codes above 1.0 saturate to 1.0."""
+    k = np.asarray(k, dtype=np.int64)
+    if stats is not None:
+        _count(stats, "k_saturate", counted & (k > cfg.k_one))
+    return round_shift(intensity * np.minimum(k, cfg.k_one), cfg.k_bits - 1)
+
+
+def light_enables(cfg: EngineConfig, enable_bits, skip):
+    """(N, n) booleans: slot i enabled for the fragment's triangle and the fragment not skipped."""
+    slots = (np.asarray(enable_bits, dtype=np.int64)[:, None] >> np.arange(cfg.n_lights)) & 1
+    return (slots == 1) & ~skip[:, None]
+
+
+def combine_fixed(cfg: EngineConfig, gouraud, texel, acc_d, acc_s, stats=None):
+    """The blend of both sums with the Gouraud colour and the texel, with final saturation."""
+    f, cmax, cb = cfg.intensity_frac_bits, cfg.color_max, cfg.color_bits
+    g = gouraud.astype(np.int64)
+    t = texel.astype(np.int64)
+    if cfg.pipeline_order == "diffuse-texture-specular":
+        lit = round_shift((g << f) + acc_d, f)
+        _count(stats, "diffuse_saturate", lit > cmax)
+        lit = np.minimum(lit, cmax)
+        textured = mul_unorm(lit, t, cb)
+        out = round_shift((textured << f) + acc_s, f)
+    else:
+        lit = round_shift((g << f) + acc_d + acc_s, f)
+        _count(stats, "diffuse_saturate", lit > cmax)
+        out = mul_unorm(np.minimum(lit, cmax), t, cb)
+    _count(stats, "final_saturate", out > cmax)
+    return np.minimum(out, cmax)
+
+
+def _count(stats, name, mask):
+    if stats is not None:
+        stats[name] = stats.get(name, 0) + int(np.count_nonzero(mask))
+
+
+# --- the whole stage -------------------------------------------------------------------------
+
+def fragment_stage_fixed(stream: FragmentStream, stats: dict | None = None):
+    """Colours (N, 3) uint16 of every fragment of ``stream``, exactly as the RTL computes them.
+
+    ``stats``, if given, is a dict that receives event counts (see ``STAT_NAMES``)
+    and ``lights_enabled``, a histogram of enabled light slots per fragment.
+    """
+    check_stream(stream)
+    frags = stream.fragments
+    out = np.empty((len(frags), 3), dtype=np.uint16)
+    if stats is not None:
+        for name in STAT_NAMES:
+            stats.setdefault(name, 0)
+        stats.setdefault("lights_enabled", [0] * (stream.cfg.n_lights + 1))
+    tri = per_light_fields(stream.triangles, stream.cfg.n_lights)
+    for start in range(0, len(frags), _CHUNK):
+        part = frags[start:start + _CHUNK]
+        out[start:start + len(part)] = _fixed_chunk(stream, tri, part, stats)
+    return out
+
+
+def per_light_fields(triangles, n):
+    """Contiguous int64 copies of the (few) triangle fields, split per light slot and
+    component-major (3, T): ``np.take`` from them is several times faster than
+    fancy indexing into the structured array's strided views."""
+    tri = {name: np.ascontiguousarray(triangles[name], dtype=np.int64) for name in ("enable", "power_table", "palette")}
+    for name in ("light", "half", "diffuse_color", "specular_color"):
+        tri[name] = [np.ascontiguousarray(triangles[name][:, i, :].T, dtype=np.int64) for i in range(n)]
+    tri["k"] = [np.ascontiguousarray(triangles["k"][:, i], dtype=np.int64) for i in range(n)]
+    for name in ("light_vertex", "half_vertex"):
+        if name in triangles.dtype.names:
+            # (3 vertices, 3 components, T) per light.
+            tri[name] = [np.ascontiguousarray(triangles[name][:, i].transpose(1, 2, 0), dtype=np.int64)
+                         for i in range(n)]
+    return tri
+
+
+def interpolate_vector(cfg: EngineConfig, vertex_vectors, bary):
+    """``round(Σ_j w_j V_j)`` per component (round half up, an arithmetic shift).
+
+    ``vertex_vectors`` (3 vertices, 3, N) codes, ``bary`` (3, N) weights summing
+    to 2**interp_frac_bits: a convex combination, so the result stays inside
+    the codes' range and needs no saturation.
+    """
+    acc = (vertex_vectors[0] * bary[0] + vertex_vectors[1] * bary[1] + vertex_vectors[2] * bary[2])
+    return (acc + (1 << (cfg.interp_frac_bits - 1))) >> cfg.interp_frac_bits
+
+
+def _vector(cfg, tri, name, i, t, bary):
+    """Light slot i's L or H for every fragment: the triangle's, or interpolated."""
+    if bary is not None and name + "_vertex" in tri:
+        return interpolate_vector(cfg, tri[name + "_vertex"][i].take(t, axis=2), bary)
+    return tri[name][i].take(t, axis=1)
+
+
+def _fixed_chunk(stream, tri, frags, stats):
+    cfg = stream.cfg
+    t = frags["triangle"].astype(np.intp)
+    palette_of = tri["palette"].take(t) if cfg.normal_source == "palette" else None
+    normals = fetch_normals(cfg, frags, stream.palette, palette_of)
+    skip = unperturbed_mask(cfg, normals) if cfg.skip_unperturbed else np.zeros(len(frags), bool)
+    normals = np.ascontiguousarray(normals.T)
+    enabled = light_enables(cfg, tri["enable"].take(t), skip)
+    tables = np.asarray(stream.power_tables, dtype=np.int64)
+    table_of = tri["power_table"].take(t)
+    bary = np.ascontiguousarray(frags["bary"].T, dtype=np.int64) if "bary" in frags.dtype.names else None
+    acc_d = np.zeros((3, len(frags)), dtype=np.int64)
+    acc_s = np.zeros((3, len(frags)), dtype=np.int64)
+    for i in range(cfg.n_lights):
+        on = enabled[:, i]
+        k = tri["k"][i].take(t)
+        _count(stats, "k_saturate", on & (k > cfg.k_one))
+        if cfg.diffuse_unit:
+            dot = _dot3(normals, _vector(cfg, tri, "light", i, t, bary))
+            fd = diffuse_intensity(cfg, dot, on, stats)
+            acc_d += (modulate_k(cfg, fd, k) * on) * tri["diffuse_color"][i].take(t, axis=1)
+        if cfg.specular_unit:
+            dot = _dot3(normals, _vector(cfg, tri, "half", i, t, bary))
+            fs = specular_intensity(cfg, tables, table_of, power_address(cfg, dot, on, stats))
+            acc_s += (modulate_k(cfg, fs, k) * on) * tri["specular_color"][i].take(t, axis=1)
+    if stats is not None:
+        stats["fragments"] += len(frags)
+        stats["skipped_unperturbed"] += int(np.count_nonzero(skip))
+        hist = np.bincount(enabled.sum(axis=1), minlength=cfg.n_lights + 1)
+        stats["lights_enabled"] = [a + int(b) for a, b in zip(stats["lights_enabled"], hist)]
+    return combine_fixed(cfg, frags["gouraud"].T, frags["texel"].T, acc_d, acc_s, stats).T
+
+
+# --- float64 -----------------------------------------------------------------------------------
+
+def fragment_stage_float(stream: FloatFragmentStream):
+    """Colours (N, 3) float64 in [0, 1]: the same algorithm without quantization.
+
+    Powers are exact (``x**s``, with ``0**0 = 1``), nothing is rounded, and
+    values saturate at 1.0 exactly where the fixed stage saturates.
+    """
+    cfg = stream.cfg
+    frags, tri = stream.fragments, stream.triangles
+    t = frags["triangle"].astype(np.intp)
+    normals = frags["normal"]
+    skip = np.zeros(len(frags), bool)
+    if cfg.skip_unperturbed:
+        skip = (normals[:, 0] == 0) & (normals[:, 1] == 0) & (normals[:, 2] == 1)
+    enabled = light_enables(cfg, tri["enable"][t], skip)
+    shininess = tri["shininess"][t]
+    acc_d = np.zeros((len(frags), 3))
+    acc_s = np.zeros((len(frags), 3))
+
+    def vector(name, i):
+        if name + "_vertex" in tri.dtype.names:
+            return np.einsum("nj,njc->nc", frags["bary"], tri[name + "_vertex"][t, i])
+        return tri[name][t, i]
+
+    for i in range(cfg.n_lights):
+        on = enabled[:, i]
+        k = np.minimum(tri["k"][t, i], 1.0)
+        if cfg.diffuse_unit:
+            fd = np.clip(np.einsum("ij,ij->i", normals, vector("light", i)), 0.0, 1.0)
+            acc_d += (fd * k * on)[:, None] * tri["diffuse_color"][t, i]
+        if cfg.specular_unit:
+            x = np.clip(np.einsum("ij,ij->i", normals, vector("half", i)), 0.0, 1.0)
+            fs = np.power(x, shininess)
+            acc_s += (fs * k * on)[:, None] * tri["specular_color"][t, i]
+    return combine_float(cfg, frags["gouraud"], frags["texel"], acc_d, acc_s)
+
+
+def combine_float(cfg: EngineConfig, gouraud, texel, acc_d, acc_s):
+    if cfg.pipeline_order == "diffuse-texture-specular":
+        return np.minimum(np.minimum(gouraud + acc_d, 1.0) * texel + acc_s, 1.0)
+    return np.minimum(gouraud + acc_d + acc_s, 1.0) * texel

@@ -1,0 +1,26 @@
+"""The bound of ``fixed`` against ``float`` on whole frames.
+
+Both renderings share coverage, depth, bump states and normals; the fixed one
+differs by the fragment stage's quantizations (``fragment_error_bound``, for
+identical Gouraud and texel codes), by the colour DDA (``dda_error_bound``)
+and by the texel's quantization. The final colour is 1-Lipschitz in the
+Gouraud colour (``min(g + d, 1)·T + s`` with ``T ≤ 1``) and in the texel
+(``lit ≤ 1``), so the three add up.
+"""
+
+from __future__ import annotations
+
+from gbump.model.spec.bounds import dda_error_bound, fragment_error_bound
+from gbump.model.config import EngineConfig
+
+__all__ = ["frame_error_bound"]
+
+
+def frame_error_bound(cfg: EngineConfig, scene, steps: int) -> float:
+    """Largest |fixed code − float colour · color_max| any pixel of the frame may show."""
+    lights = len(scene.bump_lights)
+    unit_k = all(light.k in (0.0, 1.0) for light in scene.bump_lights)
+    stage = max(fragment_error_bound(cfg, obj.material.shininess, lights, unit_k).output_lsb
+                for obj in scene.objects)
+    textured = any(obj.material.texture is not None for obj in scene.objects)
+    return stage + dda_error_bound(cfg, steps) + (0.5 if textured else 0.0)

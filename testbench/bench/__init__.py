@@ -1,0 +1,1 @@
+"""Benchmarks: run time against error, throughput, and the peer renderer."""

@@ -1,0 +1,1 @@
+"""Gate-count estimates of the generated RTL, from Yosys, and the Verilog checks."""

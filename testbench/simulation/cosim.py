@@ -1,0 +1,179 @@
+"""Co-simulation: the model's frame and the RTL's frame from the same fragment stream.
+
+:func:`cosim_stream` runs one stream on an engine and compares the colours
+fragment by fragment; :func:`cosim_scene` renders a scene with the model
+(``fixed`` mode), runs the render's exact stream on the RTL, rebuilds the
+frame with the RTL's colours and compares the two frame buffers pixel by
+pixel. Both return a :class:`CosimReport` with the mismatches (first ones in
+full: pixel, triangle, fragment inputs, expected and got), cycles, times and
+coverage.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gbump.model.config import EngineConfig
+from gbump.model.spec.fragment import fragment_stage_fixed
+from gbump.model.spec.records import FragmentStream
+
+from gbump.testbench.simulation.coverage import measure_coverage
+from gbump.testbench.simulation.protocol import EngineResult
+from gbump.testbench.simulation.stalls import StallPattern
+
+__all__ = ["ENGINES", "make_engine", "CosimReport", "cosim_stream", "cosim_scene", "MISMATCHES_SHOWN"]
+
+ENGINES = ("verilator", "pysim")
+MISMATCHES_SHOWN = 10
+
+
+def make_engine(name: str, cfg: EngineConfig):
+    """An engine object with ``run(stream, stall_seed, stall_prob, *, stalls) -> EngineResult``."""
+    if name == "verilator":
+        from gbump.testbench.simulation.verilator.engine import VerilatorEngine
+        return VerilatorEngine(cfg)
+    if name == "pysim":
+        from gbump.testbench.simulation.pysim import PysimEngine
+        return PysimEngine(cfg)
+    raise ValueError(f"engine must be one of {', '.join(ENGINES)}, not {name!r}")
+
+
+@dataclass
+class CosimReport:
+    """The outcome of one co-simulation.
+
+    Attributes
+    ----------
+    engine : str
+    fragments : int
+    mismatch_count : int
+        Differing pixels (scenes) or fragments (bare streams).
+    mismatches : list of dict
+        The first :data:`MISMATCHES_SHOWN`, each with pixel, fragment, triangle,
+        the fragment's inputs, expected and got.
+    result : EngineResult
+    coverage : dict
+    seconds : dict
+        ``render`` (model), ``engine`` (RTL run), ``build`` (0 when cached).
+    images : dict
+        ``model`` and ``rtl`` frame buffers (scenes only).
+    skip : dict or None
+        What the model's render skipped (scenes only; ``gbump.model.skip.frame``).
+    """
+
+    engine: str
+    fragments: int
+    mismatch_count: int
+    mismatches: list
+    result: EngineResult
+    coverage: dict
+    seconds: dict
+    images: dict = field(default_factory=dict)
+    skip: dict | None = None
+
+    @property
+    def equal(self) -> bool:
+        return self.mismatch_count == 0
+
+    @property
+    def light_cycles(self) -> int:
+        """Fragment-light cycles: one per enabled light of each fragment, one for a fragment with none."""
+        used = [self.coverage[name] for name in self.coverage if name.startswith("lights_used_")]
+        return int(used[0] + sum(k * count for k, count in enumerate(used)))
+
+    def as_json(self) -> dict:
+        cycles = self.result.cycles
+        return {
+            "engine": self.engine,
+            "equal": self.equal,
+            "fragments": self.fragments,
+            "mismatch_count": self.mismatch_count,
+            "mismatches": self.mismatches,
+            "cycles": cycles,
+            "cycles_per_fragment": cycles / self.fragments if self.fragments else 0.0,
+            "light_cycles": self.light_cycles,
+            "seconds": self.seconds,
+            "counters": self.result.counters,
+            "coverage": self.coverage,
+            **({"skip": self.skip} if self.skip is not None else {}),
+        }
+
+
+def _fragment_inputs(stream: FragmentStream, i: int) -> dict:
+    frag = stream.fragments[i]
+    tri = stream.triangles[frag["triangle"]]
+    inputs = {"gouraud": frag["gouraud"].tolist(), "texel": frag["texel"].tolist(),
+              "enable": int(tri["enable"]), "k": tri["k"].tolist()}
+    if stream.cfg.normal_source == "palette":
+        inputs.update(index=int(frag["index"]), palette=int(tri["palette"]),
+                      normal=stream.palettes[int(tri["palette"]), int(frag["index"])].tolist())
+    else:
+        inputs["normal"] = frag["normal"].tolist()
+    if stream.cfg.specular_unit:
+        inputs["power_table"] = int(tri["power_table"])
+    return inputs
+
+
+def _mismatch(stream, i, expected, got) -> dict:
+    frag = stream.fragments[i]
+    return {"pixel": [int(frag["x"]), int(frag["y"])], "fragment": int(i), "triangle": int(frag["triangle"]),
+            "inputs": _fragment_inputs(stream, i), "expected": [int(v) for v in expected],
+            "got": [int(v) for v in got]}
+
+
+def _run(engine, stream, stalls):
+    stats: dict = {}
+    expected = fragment_stage_fixed(stream, stats)
+    result = engine.run(stream, stalls=stalls or StallPattern())
+    return expected, result, measure_coverage(stream, stats, result)
+
+
+def cosim_stream(engine, stream: FragmentStream, stalls: StallPattern | None = None) -> CosimReport:
+    """Run ``stream`` on ``engine`` and compare each fragment's colour with the model's."""
+    expected, result, coverage = _run(engine, stream, stalls)
+    bad = np.flatnonzero(np.any(result.colors != expected, axis=1))
+    shown = [_mismatch(stream, i, expected[i], result.colors[i]) for i in bad[:MISMATCHES_SHOWN]]
+    return CosimReport(engine.name, len(stream.fragments), len(bad), shown, result, coverage,
+                       {"render": 0.0, "engine": result.seconds, "build": result.build_seconds})
+
+
+def cosim_scene(scene, cfg: EngineConfig, size, engine, stalls: StallPattern | None = None,
+                skip: bool = False) -> CosimReport:
+    """Render ``scene`` with the model, run its stream on ``engine``, compare the frame buffers.
+
+    ``skip``: the model culls the bump lights each triangle cannot use (the RTL
+    then spends no cycle on them) and takes its shortcuts; ``skip`` in the
+    report says what was skipped.
+    """
+    from gbump.model.pipeline.render import render_scene
+
+    start = time.perf_counter()
+    render = render_scene(scene, cfg, "fixed", size, skip=skip)
+    render_seconds = time.perf_counter() - start
+    stream = render.stream
+    _, result, coverage = _run(engine, stream, stalls)
+    rtl_image = render.recompose(result.colors)
+    differs = np.any(rtl_image != render.image, axis=2)
+    ys, xs = np.nonzero(differs)
+    shown = []
+    if len(xs):
+        # The fragment that wrote a pixel last is the one the frame buffer shows.
+        width = render.size[0]
+        pix = stream.fragments["y"].astype(np.int64) * width + stream.fragments["x"]
+        last_of = dict(zip(*_last_writers(pix)))
+        for x, y in zip(xs[:MISMATCHES_SHOWN], ys[:MISMATCHES_SHOWN]):
+            i = last_of[int(y) * width + int(x)]
+            shown.append(_mismatch(stream, i, render.image[y, x], rtl_image[y, x]))
+    return CosimReport(engine.name, len(stream.fragments), int(len(xs)), shown, result, coverage,
+                       {"render": render_seconds, "engine": result.seconds, "build": result.build_seconds},
+                       {"model": render.image, "rtl": rtl_image, "color_max": render.color_max},
+                       render.stats.get("skip"))
+
+
+def _last_writers(pix):
+    """(pixels, fragment index of the last fragment on each)."""
+    unique, first = np.unique(pix[::-1], return_index=True)
+    return unique.tolist(), (len(pix) - 1 - first).tolist()

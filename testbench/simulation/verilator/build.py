@@ -1,0 +1,158 @@
+"""Compile the generated Verilog and the harness into one shared library, cached.
+
+A build directory is named ``<config digest>-<harness hash>-<verilator version>``
+under ``$GBUMP_CACHE/verilator`` (default ``~/.cache/gbump/verilator``). The
+harness hash covers the harness source, the generated Verilog, ``ports.json``
+and the build flags, so an RTL change rebuilds while a second run of the same
+design does not. Builds of one directory are serialized by a file lock, so
+parallel test workers share a build instead of racing.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import importlib.metadata
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from gbump.model.config import EngineConfig
+
+from gbump.testbench.simulation.ports import PortMap
+
+__all__ = ["Build", "build", "cache_root", "header_text", "cpp_name", "BuildError"]
+
+HARNESS = Path(__file__).with_name("harness.cpp")
+LIBRARY = "libgbump_cosim.so"
+VERILOG = "gbump_fragment_pipeline.v"
+# Verilator's lint warnings are the RTL's business (docs/rtl.md); here they only slow the build.
+FLAGS = ("--cc", "--exe", "--build", "-O3", "--x-assign", "fast", "--x-initial", "fast",
+         "--noassert", "-Wno-fatal", "-Wno-lint", "-Wno-style")
+CFLAGS = "-fPIC -O2"
+
+
+class BuildError(RuntimeError):
+    """Verilator or the C++ compiler failed; the message ends with the log's tail."""
+
+
+@dataclass(frozen=True)
+class Build:
+    """A compiled engine: the library, the port map it was built from, how long it took."""
+
+    directory: Path
+    library: Path
+    ports: PortMap
+    seconds: float
+    cached: bool
+
+
+def cache_root() -> Path:
+    base = os.environ.get("GBUMP_CACHE")
+    return (Path(base) if base else Path.home() / ".cache" / "gbump") / "verilator"
+
+
+def verilator_version() -> str:
+    return importlib.metadata.version("verilator")
+
+
+def cpp_name(name: str) -> str:
+    """The C++ member name Verilator gives a port: an underscore after an underscore
+    is written ``__05F``, so ``frag__valid`` becomes ``frag___05Fvalid``."""
+    out = []
+    for i, ch in enumerate(name):
+        out.append("__05F" if ch == "_" and i and name[i - 1] == "_" else ch)
+    return "".join(out)
+
+
+def header_text(ports: PortMap, cfg: EngineConfig) -> str:
+    """``gbump_ports.h``: the top's class, its stream ports and the payload word counts."""
+    lines = [f"// Written by gbump.testbench.simulation.verilator.build for {ports.top}.",
+             f'#include "V{ports.top}.h"', f"#define GBUMP_TOP V{ports.top}"]
+    for stream in ("state", "frag", "color"):
+        for part in ("valid", "ready", "payload"):
+            lines.append(f"#define GBUMP_{stream.upper()}_{part.upper()} {cpp_name(f'{stream}__{part}')}")
+    power, palette = ports.has_power, ports.has_palette
+    lines += [
+        f"#define STATE_WORDS {ports.stream('state', 'payload').words}",
+        f"#define FRAG_WORDS {ports.stream('frag', 'payload').words}",
+        f"#define COLOR_WORDS {ports.stream('color', 'payload').words}",
+        f"#define GBUMP_HAS_POWER {int(power)}",
+        f"#define POWER_ENTRIES {cfg.power_entries if power else 0}",
+        f"#define POWER_WORDS {ports.table_data('power').words if power else 1}",
+        f"#define GBUMP_HAS_PALETTE {int(palette)}",
+        f"#define PALETTE_ENTRIES {cfg.palette_entries if palette else 0}",
+        f"#define PALETTE_WORDS {ports.table_data('palette').words if palette else 1}",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def _generate(cfg: EngineConfig, directory: Path) -> None:
+    from gbump.hdl.verilog import generate_verilog
+    generate_verilog(cfg, directory)
+
+
+def build(cfg: EngineConfig, generate=_generate, log=None) -> Build:
+    """The engine library for ``cfg``, compiled now or taken from the cache.
+
+    ``generate(cfg, directory)`` writes the Verilog and ``ports.json``; ``log``
+    (a text stream, default stderr) hears one line when a build starts.
+    """
+    with tempfile.TemporaryDirectory(prefix="gbump-verilog-") as tmp:
+        tmp = Path(tmp)
+        generate(cfg, tmp)
+        sources = {name: (tmp / name).read_bytes() for name in (VERILOG, "ports.json")}
+    ports = PortMap.from_json(json.loads(sources["ports.json"]), cfg)
+    header = header_text(ports, cfg).encode()
+    digest = hashlib.sha256()
+    for part in (HARNESS.read_bytes(), sources[VERILOG], sources["ports.json"], header,
+                 " ".join(FLAGS + (CFLAGS,)).encode()):
+        digest.update(hashlib.sha256(part).digest())
+    directory = cache_root() / f"{cfg.digest()}-{digest.hexdigest()[:12]}-{verilator_version()}"
+    directory.parent.mkdir(parents=True, exist_ok=True)
+    with open(directory.parent / f"{directory.name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if (directory / LIBRARY).exists():
+            record = json.loads((directory / "build.json").read_text())
+            return Build(directory, directory / LIBRARY, ports, record["seconds"], True)
+        print(f"gbump: compiling the Verilator engine for configuration {cfg.digest()} "
+              f"(once; cached in {directory})", file=log or sys.stderr)
+        return _compile(cfg, directory, sources, header, ports)
+
+
+def _compile(cfg, directory: Path, sources: dict, header: bytes, ports: PortMap) -> Build:
+    start = time.perf_counter()
+    work = Path(tempfile.mkdtemp(prefix=directory.name + ".", dir=directory.parent))
+    try:
+        for name, text in sources.items():
+            (work / name).write_bytes(text)
+        (work / "gbump_ports.h").write_bytes(header)
+        shutil.copy(HARNESS, work / "harness.cpp")
+        verilator = Path(sys.executable).with_name("verilator-cli")
+        command = [str(verilator), *FLAGS, "-j", str(os.cpu_count() or 1), "--top-module", ports.top,
+                   "--Mdir", "obj", "-CFLAGS", f"{CFLAGS} -I{work}", "-LDFLAGS", "-shared",
+                   "-o", LIBRARY, VERILOG, "harness.cpp"]
+        done = subprocess.run(command, cwd=work, capture_output=True, text=True)
+        (work / "build.log").write_text(done.stdout + done.stderr)
+        if done.returncode != 0:
+            tail = " | ".join((done.stdout + done.stderr).strip().splitlines()[-6:])
+            raise BuildError(f"Verilator build failed (log: {work / 'build.log'}): {tail}")
+        shutil.move(str(work / "obj" / LIBRARY), work / LIBRARY)
+        shutil.rmtree(work / "obj")
+        seconds = time.perf_counter() - start
+        (work / "build.json").write_text(json.dumps({"seconds": seconds, "config": cfg.digest(),
+                                                     "verilator": verilator_version()}))
+        if directory.exists():
+            shutil.rmtree(directory)
+        work.rename(directory)
+    except BaseException:
+        if work.exists() and not (work / "build.log").exists():
+            shutil.rmtree(work, ignore_errors=True)
+        raise
+    return Build(directory, directory / LIBRARY, ports, seconds, False)

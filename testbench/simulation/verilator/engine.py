@@ -1,0 +1,143 @@
+"""The Verilator engine: one ctypes call runs a whole fragment stream.
+
+Python packs every record into uint32 payload words (NumPy, whole columns),
+hands the arrays to ``gbump_run`` in the compiled harness, and unpacks the
+colours. The protocol loop, table loads, stalls and counters all run in C++.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import time
+
+import numpy as np
+
+from gbump.model.config import EngineConfig
+from gbump.model.spec.records import FragmentStream
+
+from gbump.testbench.simulation.packing import pack_stream
+from gbump.testbench.simulation.protocol import COUNTERS, WATCHDOG_CYCLES, EngineError, EngineResult, plan_stream
+from gbump.testbench.simulation.stalls import INPUT_LANE, OUTPUT_LANE, StallPattern
+from gbump.testbench.simulation.verilator.build import Build, build
+
+__all__ = ["VerilatorEngine", "run"]
+
+_U32, _U8, _I64 = (ctypes.POINTER(t) for t in (ctypes.c_uint32, ctypes.c_uint8, ctypes.c_int64))
+_MASK = (1 << 64) - 1
+
+_STATUS = {
+    1: "deadlock: no port moved for {watchdog} cycles",
+    2: "the RTL sent more colours than it was sent fragments",
+    3: "the RTL did not take exactly one bump state per triangle",
+}
+
+
+class _Run(ctypes.Structure):
+    # The twin of `struct GbumpRun` in harness.cpp.
+    _fields_ = [
+        ("n_frags", ctypes.c_uint64), ("n_states", ctypes.c_uint64), ("n_loads", ctypes.c_uint64),
+        ("frag_words", _U32), ("first", _U8), ("state_words", _U32),
+        ("load_at", _I64), ("load_power", _I64), ("load_palette", _I64),
+        ("power_words", _U32), ("palette_words", _U32),
+        ("stall_seed", ctypes.c_uint64), ("input_threshold", ctypes.c_uint64),
+        ("output_threshold", ctypes.c_uint64), ("watchdog", ctypes.c_uint64),
+        ("color_words", _U32), ("counters", ctypes.c_uint64 * len(COUNTERS)),
+    ]
+
+
+def _pointer(array, kind):
+    return array.ctypes.data_as(kind)
+
+
+class VerilatorEngine:
+    """The compiled engine of one configuration; build once, run many streams.
+
+    Parameters
+    ----------
+    cfg : EngineConfig
+    compiled : Build, optional
+        An existing build (default: :func:`build` of ``cfg``, from the cache if there).
+    """
+
+    name = "verilator"
+
+    def __init__(self, cfg: EngineConfig, compiled: Build | None = None):
+        self.cfg = cfg
+        self.build = compiled or build(cfg)
+        self.ports = self.build.ports
+        self._lib = ctypes.CDLL(str(self.build.library))
+        self._lib.gbump_run.argtypes = [ctypes.POINTER(_Run)]
+        self._lib.gbump_run.restype = ctypes.c_int
+        self._lib.gbump_stalls.restype = None
+        self._check_layout()
+
+    def _check_layout(self):
+        layout = (ctypes.c_uint64 * 8)()
+        self._lib.gbump_layout(layout)
+        p = self.ports
+        expected = [p.stream("state", "payload").words, p.stream("frag", "payload").words,
+                    p.stream("color", "payload").words]
+        if list(layout[:3]) != expected or layout[7] != len(COUNTERS):
+            raise EngineError(f"{self.build.library}: built for word counts {list(layout[:3])}, "
+                              f"the port map needs {expected}")
+
+    def stall_decisions(self, stalls: StallPattern, cycles: int) -> tuple[np.ndarray, np.ndarray]:
+        """The harness's own input and output stall decisions for cycles 0..cycles-1."""
+        out = []
+        for lane, threshold in ((INPUT_LANE, stalls.input_threshold), (OUTPUT_LANE, stalls.output_threshold)):
+            decisions = np.zeros(cycles, dtype=np.uint8)
+            self._lib.gbump_stalls(ctypes.c_uint64(stalls.seed & _MASK), ctypes.c_uint64(lane),
+                                   ctypes.c_uint64(threshold), ctypes.c_uint64(cycles), _pointer(decisions, _U8))
+            out.append(decisions.astype(bool))
+        return out[0], out[1]
+
+    def run(self, stream: FragmentStream, stall_seed: int | None = None, stall_prob: float = 0.0,
+            *, stalls: StallPattern | None = None) -> EngineResult:
+        """The RTL's colours of every fragment of ``stream``, with the cycles and counters.
+
+        The stall arguments are those of :meth:`gbump.testbench.simulation.pysim.PysimEngine.run`:
+        ``stall_prob`` on both sides from seed ``stall_seed``, or ``stalls`` explicitly.
+        """
+        start = time.perf_counter()
+        if stalls is None:
+            stalls = StallPattern(stall_seed or 0, stall_prob, stall_prob)
+        if stream.cfg != self.cfg:
+            raise ValueError("the stream's configuration is not the engine's")
+        plan = plan_stream(stream)
+        packed = pack_stream(stream, plan, self.ports)
+        n = len(stream.fragments)
+        colors = np.zeros((n, self.ports.stream("color", "payload").words), dtype=np.uint32)
+        # Contiguous copies that stay referenced until the call returns.
+        frag, state, power_words, palette_words = (
+            np.ascontiguousarray(a, dtype=np.uint32) for a in (packed.frag, packed.state, packed.power, packed.palette))
+        first = np.ascontiguousarray(packed.first, dtype=np.uint8)
+        at, power, palette = (np.ascontiguousarray(a, dtype=np.int64)
+                              for a in (plan.load_at, plan.load_power, plan.load_palette))
+        run = _Run(
+            n_frags=n, n_states=len(state), n_loads=len(at),
+            frag_words=_pointer(frag, _U32), first=_pointer(first, _U8), state_words=_pointer(state, _U32),
+            load_at=_pointer(at, _I64), load_power=_pointer(power, _I64), load_palette=_pointer(palette, _I64),
+            power_words=_pointer(power_words, _U32), palette_words=_pointer(palette_words, _U32),
+            stall_seed=stalls.seed & _MASK, input_threshold=stalls.input_threshold,
+            output_threshold=stalls.output_threshold, watchdog=WATCHDOG_CYCLES,
+            color_words=_pointer(colors, _U32),
+        )
+        status = self._lib.gbump_run(ctypes.byref(run))
+        if status:
+            message = _STATUS.get(status, f"harness status {status}").format(watchdog=WATCHDOG_CYCLES)
+            raise EngineError(f"verilator engine: {message} (cycle {run.counters[0]})")
+        counters = dict(zip(COUNTERS, (int(v) for v in run.counters)))
+        return EngineResult(packed.colors_from(colors), counters["cycles"], self.name, counters,
+                            time.perf_counter() - start, 0.0 if self.build.cached else self.build.seconds)
+
+
+_ENGINES: dict = {}
+
+
+def run(stream: FragmentStream, stall_seed: int | None = None, stall_prob: float = 0.0,
+        *, stalls: StallPattern | None = None) -> EngineResult:
+    """Run ``stream`` on the Verilator engine of its configuration (built once per process)."""
+    engine = _ENGINES.get(stream.cfg)
+    if engine is None:
+        engine = _ENGINES[stream.cfg] = VerilatorEngine(stream.cfg)
+    return engine.run(stream, stall_seed, stall_prob, stalls=stalls)

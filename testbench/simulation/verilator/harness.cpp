@@ -1,0 +1,211 @@
+// The Verilator engine's driver: runs a whole fragment stream through the
+// generated fragment pipeline in one call, so that Python is not in the
+// per-cycle loop.
+//
+// The per-cycle rules are those of gbump.testbench.simulation.protocol (its module
+// docstring) and of the pysim engine's driver, gbump.testbench.simulation.pysim: both
+// engines must see the same stalls and report the same cycle counts, so
+// every decision here is made in the same order as there.
+//
+// gbump_ports.h (written per build from ports.json by build.py) names the
+// top's class and ports and gives the payload word counts.
+
+#include <cstdint>
+#include <cstring>
+#include <memory>
+
+#include "verilated.h"
+#include "gbump_ports.h"
+
+namespace {
+
+// The splitmix64 stall hash of gbump.testbench.simulation.stalls, bit for bit.
+uint64_t splitmix64(uint64_t x) {
+    x += 0x9E3779B97F4A7C15ull;
+    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+    x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+    return x ^ (x >> 31);
+}
+
+bool stalled(uint64_t seed, uint64_t lane, uint64_t cycle, uint64_t threshold) {
+    if (threshold == 0) return false;
+    const uint64_t key = (((seed << 8) | lane) << 40) ^ cycle;
+    return (splitmix64(key) >> 11) < threshold;
+}
+
+const uint64_t INPUT_LANE = 0x1, OUTPUT_LANE = 0x2;
+
+// Payload words in and out of Verilator's port types (little-endian words).
+inline void put(CData& port, const uint32_t* w) { port = static_cast<CData>(w[0]); }
+inline void put(SData& port, const uint32_t* w) { port = static_cast<SData>(w[0]); }
+inline void put(IData& port, const uint32_t* w) { port = w[0]; }
+inline void put(QData& port, const uint32_t* w) { port = static_cast<QData>(w[0]) | (static_cast<QData>(w[1]) << 32); }
+template <std::size_t N>
+inline void put(VlWide<N>& port, const uint32_t* w) { for (std::size_t i = 0; i < N; ++i) port[i] = w[i]; }
+
+inline void get(CData port, uint32_t* w) { w[0] = port; }
+inline void get(SData port, uint32_t* w) { w[0] = port; }
+inline void get(IData port, uint32_t* w) { w[0] = port; }
+inline void get(QData port, uint32_t* w) { w[0] = static_cast<uint32_t>(port); w[1] = static_cast<uint32_t>(port >> 32); }
+template <std::size_t N>
+inline void get(const VlWide<N>& port, uint32_t* w) { for (std::size_t i = 0; i < N; ++i) w[i] = port[i]; }
+
+}  // namespace
+
+// The order of gbump.testbench.simulation.protocol.COUNTERS.
+enum Counter {
+    CYCLES, FRAGMENTS_IN, STATES_IN, COLORS_OUT, INPUT_STALL, INPUT_WAIT, OUTPUT_STALL,
+    LOAD_WAIT, LOAD_CYCLES, POWER_RELOADS, PALETTE_RELOADS, N_COUNTERS
+};
+
+// Return codes of gbump_run (gbump.testbench.simulation.verilator.engine names them).
+enum Status { OK = 0, DEADLOCK = 1, EXTRA_COLOR = 2, STATE_PROTOCOL = 3, LAYOUT = 4 };
+
+// One run's inputs and outputs; the ctypes twin is in engine.py.
+struct GbumpRun {
+    uint64_t n_frags, n_states, n_loads;
+    const uint32_t* frag_words;      // n_frags x FRAG_WORDS
+    const uint8_t* first;            // n_frags
+    const uint32_t* state_words;     // n_states x STATE_WORDS
+    const int64_t* load_at;          // n_loads
+    const int64_t* load_power;       // n_loads, -1: keep
+    const int64_t* load_palette;     // n_loads, -1: keep
+    const uint32_t* power_words;     // tables x POWER_ENTRIES x POWER_WORDS
+    const uint32_t* palette_words;   // palettes x PALETTE_ENTRIES x PALETTE_WORDS
+    uint64_t stall_seed, input_threshold, output_threshold, watchdog;
+    uint32_t* color_words;           // out: n_frags x COLOR_WORDS
+    uint64_t counters[N_COUNTERS];   // out
+};
+
+extern "C" {
+
+// The word counts this build was made for, so that Python can check its packing.
+void gbump_layout(uint64_t* out) {
+    out[0] = STATE_WORDS; out[1] = FRAG_WORDS; out[2] = COLOR_WORDS;
+    out[3] = POWER_ENTRIES; out[4] = POWER_WORDS; out[5] = PALETTE_ENTRIES; out[6] = PALETTE_WORDS;
+    out[7] = N_COUNTERS;
+}
+
+// The stall decisions of cycles 0..n-1 on one lane, so that Python can check them.
+void gbump_stalls(uint64_t seed, uint64_t lane, uint64_t threshold, uint64_t n, uint8_t* out) {
+    for (uint64_t c = 0; c < n; ++c) out[c] = stalled(seed, lane, c, threshold);
+}
+
+int gbump_run(GbumpRun* r) {
+    auto context = std::make_unique<VerilatedContext>();
+    auto top = std::make_unique<GBUMP_TOP>(context.get());
+    uint64_t* count = r->counters;
+    std::memset(count, 0, sizeof r->counters);
+
+    // Two reset cycles, not counted: registers at their initial values, as in pysim.
+    top->clk = 0;
+    top->rst = 1;
+    for (int i = 0; i < 2; ++i) { top->eval(); top->clk = 1; top->eval(); top->clk = 0; }
+    top->rst = 0;
+
+    uint64_t next_frag = 0, next_state = 0, next_load = 0, colors = 0, firsts_offered = 0;
+    uint64_t cycle = 0, quiet = 0;
+    bool offering = false;
+    int64_t entry = -1;  // the table entry being written, -1 when no load runs
+    uint64_t load_length = 0;
+    while (colors < r->n_frags) {
+        bool progress = false;
+        top->clk = 0;
+        top->GBUMP_FRAG_VALID = 0;
+        top->GBUMP_STATE_VALID = 0;
+#if GBUMP_HAS_POWER
+        top->power_we = 0;
+#endif
+#if GBUMP_HAS_PALETTE
+        top->palette_we = 0;
+#endif
+        const bool sink_ready = !stalled(r->stall_seed, OUTPUT_LANE, cycle, r->output_threshold);
+        top->GBUMP_COLOR_READY = sink_ready;
+
+        // Rule 2: before a load, wait for idle (nothing offered, nothing written yet).
+        if (entry < 0 && !offering && next_frag < r->n_frags && next_load < r->n_loads
+                && static_cast<uint64_t>(r->load_at[next_load]) == next_frag) {
+            top->eval();
+            if (top->idle) {
+                entry = 0;
+                const bool p = r->load_power[next_load] >= 0, q = r->load_palette[next_load] >= 0;
+                load_length = 0;
+                if (p && POWER_ENTRIES > load_length) load_length = POWER_ENTRIES;
+                if (q && PALETTE_ENTRIES > load_length) load_length = PALETTE_ENTRIES;
+                count[POWER_RELOADS] += p;
+                count[PALETTE_RELOADS] += q;
+            } else {
+                ++count[LOAD_WAIT];
+            }
+        } else if (entry < 0 && !offering && next_frag < r->n_frags) {
+            // Rule 3: offer the next fragment unless the input pattern withholds it.
+            if (stalled(r->stall_seed, INPUT_LANE, cycle, r->input_threshold)) ++count[INPUT_STALL];
+            else { offering = true; firsts_offered += r->first[next_frag]; }
+        }
+        // Rule 1: one entry of each table being loaded per cycle.
+        if (entry >= 0) {
+            ++count[LOAD_CYCLES];
+#if GBUMP_HAS_POWER
+            const int64_t table = r->load_power[next_load];
+            if (table >= 0 && entry < POWER_ENTRIES) {
+                top->power_we = 1;
+                top->power_addr = entry;
+                put(top->power_data, r->power_words + (table * POWER_ENTRIES + entry) * POWER_WORDS);
+            }
+#endif
+#if GBUMP_HAS_PALETTE
+            const int64_t palette = r->load_palette[next_load];
+            if (palette >= 0 && entry < PALETTE_ENTRIES) {
+                top->palette_we = 1;
+                top->palette_addr = entry;
+                put(top->palette_data, r->palette_words + (palette * PALETTE_ENTRIES + entry) * PALETTE_WORDS);
+            }
+#endif
+        }
+        if (offering) {
+            top->GBUMP_FRAG_VALID = 1;
+            put(top->GBUMP_FRAG_PAYLOAD, r->frag_words + next_frag * FRAG_WORDS);
+        }
+        // A triangle's state is offered from its first fragment's offer until taken.
+        if (next_state < firsts_offered) {
+            if (next_state >= r->n_states) return STATE_PROTOCOL;
+            top->GBUMP_STATE_VALID = 1;
+            put(top->GBUMP_STATE_PAYLOAD, r->state_words + next_state * STATE_WORDS);
+        }
+        top->eval();
+
+        // Sample the handshakes of this cycle, then clock.
+        const bool frag_moves = offering && top->GBUMP_FRAG_READY;
+        const bool state_moves = top->GBUMP_STATE_VALID && top->GBUMP_STATE_READY;
+        const bool color_valid = top->GBUMP_COLOR_VALID;
+        if (offering && !frag_moves) ++count[INPUT_WAIT];
+        if (color_valid && !sink_ready) ++count[OUTPUT_STALL];
+        if (color_valid && sink_ready) {
+            if (colors >= r->n_frags) return EXTRA_COLOR;
+            get(top->GBUMP_COLOR_PAYLOAD, r->color_words + colors * COLOR_WORDS);
+            ++colors;
+            progress = true;
+        }
+        top->clk = 1;
+        top->eval();
+        ++cycle;
+
+        if (state_moves) { ++next_state; progress = true; }
+        if (frag_moves) { ++next_frag; offering = false; progress = true; }
+        if (entry >= 0) {
+            progress = true;
+            if (static_cast<uint64_t>(++entry) == load_length) { entry = -1; ++next_load; }
+        }
+        quiet = progress ? 0 : quiet + 1;
+        if (quiet > r->watchdog) { count[CYCLES] = cycle; return DEADLOCK; }
+    }
+    count[CYCLES] = cycle;
+    count[FRAGMENTS_IN] = next_frag;
+    count[STATES_IN] = next_state;
+    count[COLORS_OUT] = colors;
+    top->final();
+    if (next_frag != r->n_frags) return EXTRA_COLOR;
+    return next_state == r->n_states ? OK : STATE_PROTOCOL;
+}
+
+}  // extern "C"
