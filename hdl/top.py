@@ -55,8 +55,10 @@ class FragmentPipeline(wiring.Component):
     """Palette → light loop → blending unit (with the power table) → output buffer.
 
     ``docs/rtl.md`` gives the Verilog port names, payload bit maps, protocol
-    and timing. In short: one ``state`` record per triangle, taken with the
-    triangle's first fragment; one colour per fragment, in order; a fragment
+    and timing. In short: ``state`` is a stream of its own, one record per
+    triangle, taken when the triangle's first fragment enters the light loop
+    (in palette mode a cycle or more after that fragment's transfer on
+    ``frag``); one colour per fragment, in order; a fragment
     with n enabled lights occupies the blending unit n cycles (one if none).
 
     Parameters
