@@ -7,7 +7,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= out
 
-.PHONY: demo test bench clean
+.PHONY: demo test bench digests clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -37,6 +37,11 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python -m gbump.testbench.bench.fragment_stage
 	$(BIN)/python -m gbump.testbench.bench.cosim
+
+# tests/digests.json: the digests of images, streams, cycle counts and RTL that
+# tests/test_digests.py holds the tree to; a change of numerics rewrites it.
+digests: $(STAMP)
+	$(BIN)/python tests/digests.py --update
 
 clean:
 	rm -rf $(OUT) build .pytest_cache
