@@ -4,12 +4,21 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+import warnings
 
 from gbump.model.errors import GbumpError
+from gbump.model.files import reason
+from gbump.model.progress import showing
+
+from gbump.common import progress_display
 
 # Each verb is a module of gbump.verbs with NAME, HELP, add_arguments(parser) and run(args).
 VERBS = ["config", "gates", "verilog", "cosim", "render", "figures", "compare", "bench"]
+
+# The exit code of a command whose reader closed the pipe, as a shell reports one killed by SIGPIPE.
+BROKEN_PIPE = 141
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -21,20 +30,46 @@ def build_parser() -> argparse.ArgumentParser:
         module = importlib.import_module(f"gbump.verbs.{verb.replace('-', '_')}")
         p = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
         module.add_arguments(p)
+        p.add_argument("--quiet", action="store_true", help="no progress bars")
         p.set_defaults(run=module.run)
     return parser
 
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    # Warnings are held back: beside an error they would only bury its one line.
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("default")
+        code, message = _run(args)
+    if message:
+        print(f"gbump {args.verb}: {message}", file=sys.stderr)
+    elif code != BROKEN_PIPE:
+        for text in dict.fromkeys(f"{w.category.__name__}: {w.message}" for w in caught):
+            print(f"gbump {args.verb}: warning: {text}", file=sys.stderr)
+    return code
+
+
+def _run(args) -> tuple[int, str | None]:
+    """The verb's exit code and the one line to print on failure."""
     try:
-        return args.run(args)
+        with showing(progress_display(args)):
+            code = args.run(args)
+        sys.stdout.flush()
+        return code, None
     except GbumpError as e:
-        print(f"gbump {args.verb}: error: {e}", file=sys.stderr)
-        return 2
+        return 2, f"error: {e}"
+    except BrokenPipeError:
+        # The reader has gone: say nothing more, and let nothing flush into the closed pipe at exit.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return BROKEN_PIPE, None
     except KeyboardInterrupt:
-        print(f"gbump {args.verb}: interrupted", file=sys.stderr)
-        return 130
+        return 130, "interrupted"
+    except MemoryError:
+        return 2, "error: out of memory (docs/scenes.md states the size limits)"
+    except OSError as e:
+        where = f"{e.filename}: " if e.filename else ""
+        return 2, f"error: {where}{reason(e)}"
 
 
 if __name__ == "__main__":

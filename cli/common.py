@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
-import time
 
 from gbump.model.config import EngineConfig
 
-__all__ = ["add_config_option", "config_from_args", "Progress", "parse_size"]
+__all__ = ["add_config_option", "config_from_args", "progress_display", "parse_size"]
 
 
 def add_config_option(parser: argparse.ArgumentParser) -> None:
@@ -30,32 +30,49 @@ def parse_size(text: str) -> tuple[int, int]:
     return w, h
 
 
-class Progress:
-    """A one-line progress bar on a terminal's stderr; silent when stderr is not a terminal."""
+def progress_display(args):
+    """The display of long work for this run: bars on stderr when stdout is a terminal, else none.
 
-    def __init__(self, label: str, total: int, stream=None):
-        self.label, self.total = label, max(int(total), 1)
-        self.stream = stream or sys.stderr
-        self.enabled = self.stream.isatty()
-        self.start = time.perf_counter()
-        self.done = 0
+    ``--quiet`` and ``--json`` turn it off, so that scripts and JSON readers see
+    exactly what they saw without it.
+    """
+    if getattr(args, "quiet", False) or getattr(args, "json", False) or not sys.stdout.isatty():
+        return None
+    return _Bars()
 
-    def advance(self, amount: int = 1) -> None:
-        self.done += amount
-        if self.enabled:
-            frac = min(self.done / self.total, 1.0)
-            bar = "#" * int(frac * 30)
-            elapsed = time.perf_counter() - self.start
-            self.stream.write(f"\r{self.label} [{bar:<30}] {frac:6.1%} {elapsed:6.1f}s")
-            self.stream.flush()
 
-    def close(self) -> None:
-        if self.enabled:
-            self.stream.write("\n")
-            self.stream.flush()
+class _Bars:
+    """Nested tasks of :mod:`gbump.model.progress` as ``rich`` bars that vanish when done."""
 
-    def __enter__(self):
-        return self
+    def __init__(self):
+        from rich.console import Console
+        from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn
 
-    def __exit__(self, *exc):
-        self.close()
+        self.bars = Progress(TextColumn("{task.description}"), BarColumn(), TaskProgressColumn(),
+                             TimeElapsedColumn(), console=Console(stderr=True), transient=True)
+        self.open = 0
+
+    @contextlib.contextmanager
+    def __call__(self, label, total):
+        if self.open == 0:
+            self.bars.start()
+        self.open += 1
+        handle = _Bar(self.bars, self.bars.add_task(label, total=total))
+        try:
+            yield handle
+        finally:
+            self.bars.remove_task(handle.task)
+            self.open -= 1
+            if self.open == 0:
+                self.bars.stop()
+
+
+class _Bar:
+    def __init__(self, bars, task):
+        self.bars, self.task = bars, task
+
+    def advance(self, amount: float = 1) -> None:
+        self.bars.advance(self.task, amount)
+
+    def update(self, done: float, total: float | None = None) -> None:
+        self.bars.update(self.task, completed=done, **({} if total is None else {"total": total}))

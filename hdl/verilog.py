@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import asdict
 from pathlib import Path
 
@@ -11,6 +10,7 @@ from amaranth.hdl import Shape
 from amaranth.lib import data, wiring
 
 from gbump.hdl.layouts import leaf_fields
+from gbump.model.files import output_folder, write_json, write_text
 from gbump.hdl.rtl_config import rtl_config
 from gbump.hdl.top import FragmentPipeline, fragment_latency, pipeline_signature
 
@@ -29,13 +29,8 @@ def generate_verilog(cfg, out_dir) -> list[Path]:
     top = FragmentPipeline(cfg)
     # No source locations: the output depends on the configuration only, not on the checkout.
     text = verilog.convert(top, name=MODULE_NAME, emit_src=False, strip_internal_attrs=True)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    verilog_path = out / f"{MODULE_NAME}.v"
-    verilog_path.write_text(text)
-    ports_path = out / "ports.json"
-    ports_path.write_text(json.dumps(port_description(cfg), indent=2) + "\n")
-    return [verilog_path, ports_path]
+    out = output_folder(out_dir)
+    return [write_text(out / f"{MODULE_NAME}.v", text), write_json(out / "ports.json", port_description(cfg))]
 
 
 def port_description(cfg) -> dict:

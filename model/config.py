@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from gbump.model.errors import ConfigError
+from gbump.model.files import write_text
 
 __all__ = ["EngineConfig", "NORMAL_SOURCES", "PIPELINE_ORDERS", "VECTOR_MODES"]
 
@@ -184,7 +185,7 @@ class EngineConfig:
         return "\n".join(lines) + "\n"
 
     def save(self, path) -> None:
-        Path(path).write_text(self.to_toml())
+        write_text(path, self.to_toml())
 
     @classmethod
     def from_toml(cls, text: str, source: str = "<string>") -> "EngineConfig":

@@ -15,8 +15,9 @@ import numpy as np
 import OpenImageIO as oiio
 
 from gbump.model.errors import GbumpError, SceneError
+from gbump.model.files import atomic_path, output_file, quiet_stderr, short_write
 
-__all__ = ["read_image", "write_image", "to_float"]
+__all__ = ["read_image", "write_image", "check_image_output", "to_float"]
 
 _FLOAT_FORMATS = {".exr", ".hdr", ".pfm"}
 
@@ -52,23 +53,61 @@ def to_float(image, color_max: int | None = None) -> np.ndarray:
 
 
 def write_image(path, image, color_max: int | None = None) -> None:
-    """Write float pixels in [0, 1] or integer codes (with ``color_max``) to ``path``."""
-    path = Path(path)
+    """Write float pixels in [0, 1] or integer codes (with ``color_max``) to ``path``, atomically.
+
+    The file is read back before it replaces ``path``: its pixels must be the
+    ones written, so a truncated or damaged file never takes the old one's place.
+    """
+    path = check_image_output(path)
     pixels = to_float(image, color_max)
     rows, cols, channels = pixels.shape
-    out = oiio.ImageOutput.create(str(path))
-    if out is None:
-        raise GbumpError(f"{path}: cannot write this image format: {oiio.geterror()}")
     if path.suffix.lower() in _FLOAT_FORMATS:
         data, fmt = pixels.astype(np.float32), oiio.FLOAT
     elif color_max is not None and color_max > 255 or (color_max is None and path.suffix.lower() in {".tif", ".tiff"}):
         data, fmt = np.floor(np.clip(pixels, 0, 1) * 65535 + 0.5).astype(np.uint16), oiio.UINT16
     else:
         data, fmt = np.floor(np.clip(pixels, 0, 1) * 255 + 0.5).astype(np.uint8), oiio.UINT8
-    if not out.open(str(path), oiio.ImageSpec(cols, rows, channels, fmt)):
-        raise GbumpError(f"{path}: cannot open for writing: {out.geterror()}")
-    try:
-        if not out.write_image(data):
-            raise GbumpError(f"{path}: cannot write the image: {out.geterror()}")
-    finally:
-        out.close()
+    with atomic_path(path, lambda tmp: _check_written(tmp, path, data, fmt)) as tmp, quiet_stderr():
+        out = oiio.ImageOutput.create(str(tmp))
+        if not out.open(str(tmp), oiio.ImageSpec(cols, rows, channels, fmt)):
+            raise GbumpError(f"{path}: cannot open for writing: {_one_line(out.geterror())}")
+        try:
+            written = out.write_image(data)
+        finally:
+            closed = out.close()
+        if not (written and closed):
+            out.geterror()  # the library's words name the temporary file; ours name the cause
+            raise GbumpError(f"{path}: cannot write the image: {short_write(tmp)}")
+
+
+def check_image_output(path) -> Path:
+    """``path`` as an image to write: a file (its folder created if missing) in a format OpenImageIO writes.
+
+    The verbs call this before their long work, so a bad output path fails first.
+    """
+    path = output_file(path)
+    if oiio.ImageOutput.create(str(path)) is None:
+        oiio.geterror()
+        raise GbumpError(f"{path}: cannot write this image format ({path.suffix or 'no suffix'}): "
+                         "use .png, .exr, .tif or another format OpenImageIO writes")
+    return path
+
+
+def _check_written(tmp: Path, path: Path, data: np.ndarray, fmt) -> None:
+    back = None
+    with quiet_stderr():
+        inp = oiio.ImageInput.open(str(tmp))
+        if inp is not None:
+            try:
+                back = inp.read_image(format=fmt)
+            finally:
+                inp.close()
+    oiio.geterror()  # the reader's complaint, if any, is replaced by the one line below
+    back = None if back is None else np.asarray(back)
+    if back is None or back.size != data.size or back.reshape(data.shape).tobytes() != data.tobytes():
+        raise GbumpError(f"{path}: cannot write the image: the file read back is not the image written, "
+                         f"{short_write(tmp)}")
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())

@@ -37,6 +37,7 @@ def add_arguments(parser):
 
 def run(args) -> int:
     from gbump.model.engines.compare import compare_engines, format_table
+    from gbump.model.files import output_folder, write_json, write_text
     from gbump.model.image_io import write_image
     from gbump.model.metrics import error_image
     from gbump.model.pipeline.prepare import prepare_scene
@@ -47,13 +48,9 @@ def run(args) -> int:
     comparison = compare_engines(prepared, args.size, args.engines)
     table = format_table(comparison)
     if args.out:
-        out = Path(args.out)
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-        except OSError as e:
-            raise GbumpError(f"{out}: cannot create the output folder: {e.strerror}") from None
-        (out / "compare.md").write_text(table)
-        (out / "compare.json").write_text(json.dumps(comparison.as_dict(), indent=2) + "\n")
+        out = output_folder(args.out)
+        write_text(out / "compare.md", table)
+        write_json(out / "compare.json", comparison.as_dict())
         write_image(out / "ideal.png", comparison.ideal.image)
         for row in comparison.rows:
             stem = row.name.replace(" (", "-").replace(")", "")

@@ -87,13 +87,10 @@ def _print_report(args, report, written):
 
 
 def _write_images(out: Path, report) -> list[Path]:
-    from gbump.model.errors import GbumpError
+    from gbump.model.files import output_folder
     from gbump.model.image_io import write_image
 
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise GbumpError(f"{out}: cannot create the output directory: {e.strerror}") from None
+    output_folder(out)
     images = report.images
     color_max = images["color_max"]
     diff = np.abs(images["model"].astype(np.int64) - images["rtl"].astype(np.int64))

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 
-from gbump.common import Progress, add_config_option, config_from_args, parse_size
+from gbump.model.progress import task
+
+from gbump.common import add_config_option, config_from_args, parse_size
 
 NAME = "figures"
 HELP = "render the paper's Figures 2 to 9 with the fixed engine beside their ideal references (PNGs and index.html)"
@@ -31,7 +33,7 @@ def run(args) -> int:
     cfg = config_from_args(args)
     figures = select_figures(args.only)
     rendered = []
-    with Progress("figures", sum(len(f.panels) for f in figures)) as bar:
+    with task("figures", sum(len(f.panels) for f in figures)) as bar:
         for figure in figures:
             results = []
             for panel in figure.panels:

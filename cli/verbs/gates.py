@@ -6,11 +6,12 @@ import argparse
 import json
 import sys
 
+from gbump.model.progress import task
 from gbump.testbench.gates.estimate import FLOWS, PAPER_RANGE, SynthesisError, cache_dir, gate_report
 from gbump.testbench.gates.sweep import load_sweep, run_sweep
 from gbump.testbench.gates.tables import write_outputs
 
-from gbump.common import Progress, add_config_option, config_from_args
+from gbump.common import add_config_option, config_from_args
 
 NAME = "gates"
 HELP = "synthesize the fragment pipeline with Yosys and report gate equivalents, RAM bits and iCE40 cells"
@@ -46,7 +47,7 @@ def run(args) -> int:
     try:
         if args.sweep:
             return _sweep(args, cfg)
-        with Progress("synthesis", len(FLOWS)) as bar:
+        with task("synthesis", len(FLOWS)) as bar:
             report = gate_report(cfg, jobs=args.jobs, use_cache=not args.no_cache,
                                  progress=lambda _flow: bar.advance())
     except SynthesisError as e:
@@ -62,7 +63,7 @@ def run(args) -> int:
 def _sweep(args, cfg):
     spec = load_sweep(args.sweep)
     configs = spec.configs(cfg)
-    with Progress(f"sweep {spec.name} ({len(configs)} configurations)", len(configs)) as bar:
+    with task(f"sweep {spec.name} ({len(configs)} configurations)", len(configs)) as bar:
         reports = run_sweep(configs, jobs=args.jobs, use_cache=not args.no_cache, progress=bar.advance)
     paths = write_outputs(spec, configs, reports, args.out, base=cfg)
     if args.json:

@@ -9,7 +9,9 @@ import time
 from gbump.model.engines import ENGINE_NAMES, GOURAUD, render_engine
 from gbump.model.errors import GbumpError
 
-from gbump.common import Progress, add_config_option, config_from_args, parse_size
+from gbump.model.progress import task
+
+from gbump.common import add_config_option, config_from_args, parse_size
 
 NAME = "render"
 HELP = "render a scene (built-in name or TOML file) with the fixed engine, its float twin or the ideal reference"
@@ -36,7 +38,7 @@ def add_arguments(parser):
 
 def run(args) -> int:
     from gbump.model.spec.frame_bounds import frame_error_bound
-    from gbump.model.image_io import write_image
+    from gbump.model.image_io import check_image_output, write_image
     from gbump.model.metrics import compare_images, error_image
     from gbump.model.pipeline.prepare import prepare_scene
     from gbump.model.pipeline.render import build_frame, render_frame
@@ -44,16 +46,16 @@ def run(args) -> int:
 
     if args.error_image and not args.compare:
         raise GbumpError("--error-image needs --compare MODE")
+    for path in (args.out, args.error_image):
+        if path:
+            check_image_output(path)  # before the render, so a bad path costs nothing
     cfg = config_from_args(args)
     scene = load_scene(args.scene)
     start = time.perf_counter()
     prepared = prepare_scene(scene, cfg)
     assets = time.perf_counter() - start
-    with Progress(f"render {scene.name}", 1000) as bar:
-        def advance(done, total):
-            bar.advance(int(1000 * done / max(total, 1)) - bar.done)
-
-        frame = build_frame(prepared, size=args.size, progress=advance)
+    with task(f"render {scene.name}") as bar:
+        frame = build_frame(prepared, size=args.size, progress=bar.update)
     if args.engine == GOURAUD:
         result = render_frame(frame, args.mode, skip=not args.no_skip)
     else:

@@ -8,11 +8,10 @@ them ``figures.json`` with every number, for scripts.
 from __future__ import annotations
 
 import html
-import json
 import math
 from pathlib import Path
 
-from gbump.model.errors import GbumpError
+from gbump.model.files import output_folder, write_json, write_text
 from gbump.model.image_io import write_image
 
 __all__ = ["write_gallery", "panel_files"]
@@ -71,11 +70,7 @@ def write_gallery(out_dir, rendered, cfg, size) -> Path:
 
     Returns the path of ``index.html``.
     """
-    out = Path(out_dir)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise GbumpError(f"{out}: cannot create the gallery folder: {e.strerror}") from None
+    out = output_folder(out_dir)
     sections, numbers = [], {}
     for figure, results in rendered:
         for r in results:
@@ -91,7 +86,7 @@ def write_gallery(out_dir, rendered, cfg, size) -> Path:
                         f"<p>{html.escape(figure.shows)}</p>{body}")
     width, height = size
     index = out / "index.html"
-    index.write_text(
+    write_text(index,
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
         f"<title>Gouraud bump mapping: the paper's figures</title><style>{_STYLE}</style></head><body>"
         "<h1>Gouraud bump mapping: the paper's figures</h1>"
@@ -99,6 +94,5 @@ def write_gallery(out_dir, rendered, cfg, size) -> Path:
         "to its ideal reference (per-pixel Phong with Blinn bump mapping) and the error image "
         "(|engine − ideal| × 8). Errors are in 8-bit LSBs.</p>"
         + "".join(sections) + "</body></html>\n")
-    (out / "figures.json").write_text(json.dumps({"size": [width, height], "config": cfg.digest(),
-                                                  "panels": numbers}, indent=2) + "\n")
+    write_json(out / "figures.json", {"size": [width, height], "config": cfg.digest(), "panels": numbers})
     return index

@@ -10,9 +10,9 @@ error against ``float`` (quantization) and against ``ideal`` (algorithm).
 
 from __future__ import annotations
 
-import csv
 import math
-from pathlib import Path
+
+from gbump.model import files
 
 __all__ = ["summarize", "pareto_front", "FRONTS", "write_csv", "markdown", "plot_fronts", "pooled_psnr"]
 
@@ -78,10 +78,7 @@ def write_csv(path, rows) -> None:
     keys = []
     for row in rows:
         keys += [k for k in row if k not in keys]
-    with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=keys)
-        writer.writeheader()
-        writer.writerows(rows)
+    files.write_csv(path, rows, keys)
 
 
 def _num(value, digits=2):
@@ -210,5 +207,5 @@ def plot_fronts(path, summaries, cost: str, cost_label: str) -> None:
             ax.set_yscale("log")
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(Path(path), dpi=110)
+    files.save_figure(path, fig, dpi=110)
     plt.close(fig)

@@ -12,7 +12,6 @@ fronts, ``pareto_gates.png`` and ``pareto_time.png``.
 
 from __future__ import annotations
 
-import json
 import math
 import statistics
 import time
@@ -21,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from gbump.model.config import EngineConfig
-from gbump.model.errors import GbumpError
+from gbump.model.files import output_folder, write_json, write_text
 from gbump.model.pipeline.prepare import prepare_scene
 from gbump.model.pipeline.render import render_scene
 from gbump.model.scene.description import load_scene
@@ -120,10 +119,7 @@ def run_bench(options: BenchOptions) -> dict:
     for scene in scenes.values():
         for point in options.points:
             check_fits(scene, point)
-    try:
-        options.out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise GbumpError(f"{options.out}: cannot create the output directory: {e.strerror}") from None
+    output_folder(options.out)
     gates = {}
     if options.gates:
         _say(options, f"gate counts of {len(options.points)} configurations")
@@ -169,8 +165,8 @@ def _write(options, report, skip_rows) -> None:
     plot_fronts(out / "pareto_time.png", report["summaries"], "model_ms", "model render time per frame, ms (mean over scenes)")
     text = markdown(report["meta"], report["summaries"], report["rows"], report["fronts"], skip_rows,
                     report["fast_paths"], report["peer"])
-    (out / "bench.md").write_text(text)
-    (out / "bench.json").write_text(json.dumps(jsonable(report), indent=1) + "\n")
+    write_text(out / "bench.md", text)
+    write_json(out / "bench.json", jsonable(report), indent=1)
 
 
 def jsonable(value):

@@ -15,6 +15,8 @@ from pathlib import Path
 
 from amaranth.back import rtlil
 
+from gbump.model.files import output_folder, write_text
+
 __all__ = ["ProofResult", "prove"]
 
 _BIN = Path(sys.executable).parent
@@ -39,10 +41,9 @@ class ProofResult:
 
 def prove(harness, name: str, directory, depth: int = 20, timeout: float = 600) -> ProofResult:
     """Prove ``harness``'s assertions for ``depth`` cycles from reset (bounded model check)."""
-    directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
-    (directory / f"{name}.il").write_text(rtlil.convert(harness, name=name, platform="formal"))
-    (directory / f"{name}.sby").write_text("\n".join([
+    directory = output_folder(directory)
+    write_text(directory / f"{name}.il", rtlil.convert(harness, name=name, platform="formal"))
+    write_text(directory / f"{name}.sby", "\n".join([
         "[options]", "mode bmc", f"depth {depth}", "multiclock off", "",
         "[engines]", "smtbmc --unroll z3", "",
         "[script]", f"read_rtlil {name}.il", f"prep -top {name}", "",

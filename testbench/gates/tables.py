@@ -6,11 +6,10 @@ memories as RAM and as logic) and the paper's 10,000 to 25,000 GE as a band.
 
 from __future__ import annotations
 
-import csv
 import dataclasses
-from pathlib import Path
 
 from gbump.model.config import EngineConfig
+from gbump.model.files import output_folder, save_figure, write_csv, write_text
 
 from gbump.testbench.gates.estimate import GLUE, PAPER_RANGE, UNIT_LABELS
 from gbump.testbench.gates.sweep import SweepSpec
@@ -66,16 +65,12 @@ def write_outputs(spec: SweepSpec, configs, reports, out_dir, base: EngineConfig
 
     ``base`` is the configuration the sweep was built on (as for :meth:`SweepSpec.configs`).
     """
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir = output_folder(out_dir)
     table = rows(configs, reports)
     paths = {kind: out_dir / f"{spec.name}.{kind}" for kind in ("csv", "md", "png")}
-    with open(paths["csv"], "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(table[0]))
-        writer.writeheader()
-        writer.writerows(table)
+    write_csv(paths["csv"], table, table[0])
     title = f"# Gate sweep `{spec.name}` ({spec.mode})\n\n"
-    paths["md"].write_text(title + markdown_table(spec, table))
+    write_text(paths["md"], title + markdown_table(spec, table))
     _plot(spec, configs, reports, paths["png"], spec.start(base))
     return paths
 
@@ -102,7 +97,7 @@ def _plot(spec, configs, reports, path, start):
     axes[0][-1].legend(fontsize=7, loc="best")
     fig.suptitle(f"gbump gates: sweep '{spec.name}'")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(path, fig, dpi=120)
     plt.close(fig)
 
 
