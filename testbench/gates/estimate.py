@@ -17,6 +17,7 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
 from gbump.model.config import EngineConfig
+from gbump.model.files import write_json
 
 from gbump.testbench.gates.report import (CELL_TRANSISTORS, FLOW_VERSION, GE_TRANSISTORS, PAPER_RANGE, Figure, GateReport,
                            UnitFigure, cell_ge)
@@ -208,7 +209,4 @@ def _load(path):
 
 
 def _store(path, report):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(f".{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(report.to_dict(), indent=1))
-    tmp.replace(path)  # atomic: processes of a sweep never read half a file
+    write_json(path, report.to_dict(), indent=1)  # atomic: processes of a sweep never read half a file
