@@ -15,7 +15,7 @@ from gbump.model.scene.mesh import cylinder, rectangle, sphere, teapot, torus
 from gbump.model.scene.obj import parse_obj
 from gbump.model.pipeline.prepare import prepare_scene
 from gbump.model.scene.description import BUILTIN_SCENES, load_scene, parse_scene
-from gbump.model.scene.teapot_data import PATCHES, VERTICES
+from gbump.model.scene.teapot import teapot_control_points
 
 MINIMAL = """
 [camera]
@@ -146,12 +146,11 @@ def test_obj_scene_with_degenerate_triangles(tmp_path):
 # --- meshes ----------------------------------------------------------------------------------
 
 def test_teapot_data_is_the_newell_set():
-    assert len(PATCHES) == 32 and len(VERTICES) == 306
-    assert all(len(p) == 16 for p in PATCHES)
-    v = np.array(VERTICES)
+    patches, v = teapot_control_points()
+    assert patches.shape == (32, 16) and v.shape == (306, 3)
     assert v[:, 2].min() == 0.0 and v[:, 2].max() == 3.15 and v[:, 0].max() == 3.525
-    used = {i for p in PATCHES for i in p}
-    assert len(used) == 302  # four near-pole points are listed but unused
+    assert len(np.unique(patches)) == 302  # four near-pole points are listed but unused
+    assert patches[0, :4].tolist() == [0, 1, 2, 3] and v[3].tolist() == [0.0, -1.4, 2.4]
 
 
 @pytest.mark.parametrize("mesh", [sphere(1, 16, 8), torus(1, 0.4, 24, 12), cylinder(1, 2, 12, 2),

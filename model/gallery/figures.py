@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from importlib.resources import files
 from typing import Callable
 
 import numpy as np
@@ -33,11 +34,12 @@ from gbump.model.errors import GbumpError
 from gbump.model.metrics import compare_images, error_image
 from gbump.model.pipeline.prepare import prepare_scene
 from gbump.model.pipeline.render import RenderResult, build_frame, render_frame
-from gbump.model.scene.description import BumpSpec, Scene, load_scene, parse_scene
+from gbump.model.scene.description import BUILTIN_SCENES, BumpSpec, Scene, load_scene, parse_scene
 
 __all__ = ["Panel", "Figure", "FIGURES", "PanelResult", "render_panel", "select_figures", "claims", "FLAT_MIN_FRAGMENTS",
            "FLAT_REFERENCE_LSB"]
 
+FIGURE_SCENES = files("gbump.model.gallery") / "data"
 FLAT_MIN_FRAGMENTS = 8
 FLAT_REFERENCE_LSB = 2.0
 
@@ -52,7 +54,7 @@ class Panel:
         Short name, used for file names (``"7b"``).
     title : str
     scene : str
-        A built-in scene name or scene text (TOML).
+        A built-in scene or a figure scene (``model/gallery/data/``), by name.
     config : dict
         ``EngineConfig`` fields that differ from the base configuration.
     variant : callable or None
@@ -80,11 +82,11 @@ class Figure:
     panels: tuple
 
 
-def _scene(text: str) -> Scene:
-    """A built-in scene by name, or the text of a figure's own scene."""
-    if "\n" in text:
-        return parse_scene(text, "figure scene", name="figure")
-    return load_scene(text)
+def _scene(name: str) -> Scene:
+    """A built-in scene, or one of the figures' own scenes (``model/gallery/data/NAME.toml``)."""
+    if name in BUILTIN_SCENES:
+        return load_scene(name)
+    return parse_scene((FIGURE_SCENES / f"{name}.toml").read_text(), f"figure scene '{name}'", name=name)
 
 
 def _with_bump(scene: Scene, **changes) -> Scene:
@@ -110,37 +112,6 @@ def bump_lights_in_gouraud(scene: Scene) -> Scene:
     return dataclasses.replace(scene, lights=scene.lights + twins)
 
 
-# Figure 5A: a natural surface from a small, repeated bump tile; filtered, its bump vectors
-# vary smoothly across a texel, unfiltered each texel shades flat.
-NATURAL_SURFACE = """
-[scene]
-ambient = [0.1, 0.1, 0.1]
-
-[camera]
-position = [0.0, -4.0, 1.2]
-fov = 34
-
-[[light]]
-type = "distant"
-direction = [0.6, -1.0, 0.8]
-color = [0.9, 0.85, 0.8]
-
-[[object]]
-mesh = "sphere"
-segments = [64, 32]
-[object.material]
-diffuse = [0.9, 0.5, 0.1]
-specular = [0.5, 0.5, 0.4]
-shininess = 20
-[object.bump]
-pattern = "mexican-hat"
-size = [8, 8]
-repeat = [24, 12]
-sigma = 0.2
-depth = 0.08
-filter = "bilinear"
-"""
-
 def small_cylinder_map(scene: Scene) -> Scene:
     """Figure 5B: the smooth cylinder from a map of 16 x 1 texels, repeated once per facet."""
     return _with_bump(scene, size=(16, 1))
@@ -160,9 +131,9 @@ FIGURES = (
     Figure(5, "Natural surface simulation",
            "A: filtered bump vectors shade smoothly across a small map's texels, unfiltered ones shade each "
            "texel flat; B: a 16 x 1 map repeated per facet makes a 12-sided cylinder smooth",
-           (Panel("5a", "A: filtered bump vectors (bilinear, direct normals)", NATURAL_SURFACE,
+           (Panel("5a", "A: filtered bump vectors (bilinear, direct normals)", "natural-surface",
                   {"normal_source": "direct"}),
-            Panel("5a-nearest", "A, unfiltered (nearest, palette) against the filtered reference", NATURAL_SURFACE,
+            Panel("5a-nearest", "A, unfiltered (nearest, palette) against the filtered reference", "natural-surface",
                   variant=nearest_filter, reference_config={"normal_source": "direct"}),
             Panel("5b", "B: a small repeated cylinder map (16 x 1 texels)", "cylinder-smooth",
                   variant=small_cylinder_map))),

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gbump.model.errors import SceneError
-from gbump.model.scene.teapot_data import PATCHES, VERTICES
+from gbump.model.scene.teapot import teapot_control_points
 
 POSITION_LIMIT = 1e6
 
@@ -153,7 +153,8 @@ def teapot(density=8, where="teapot") -> Mesh:
     give zero-area triangles, which the geometry stage counts and skips.
     """
     _segments(density, density, where)
-    control = np.asarray(VERTICES, dtype=np.float64)[np.asarray(PATCHES)].reshape(-1, 4, 4, 3)
+    patches, vertices = teapot_control_points()
+    control = vertices[patches].reshape(-1, 4, 4, 3)
     u, v = _grid(density, density)
     bu, bv = _bernstein(u), _bernstein(v)
     points = np.einsum("ni,nj,pjic->pnc", bu, bv, control)
