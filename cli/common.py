@@ -8,7 +8,8 @@ import sys
 
 from gbump.model.config import EngineConfig
 
-__all__ = ["add_config_option", "config_from_args", "progress_display", "parse_size"]
+__all__ = ["add_config_option", "config_from_args", "add_jobs_option", "apply_jobs", "positive_int",
+           "progress_display", "parse_size"]
 
 
 def add_config_option(parser: argparse.ArgumentParser) -> None:
@@ -17,6 +18,28 @@ def add_config_option(parser: argparse.ArgumentParser) -> None:
 
 def config_from_args(args) -> EngineConfig:
     return EngineConfig.load(args.config) if getattr(args, "config", None) else EngineConfig()
+
+
+def positive_int(text: str) -> int:
+    """A positive integer, for argparse's ``type=``."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, not {text!r}")
+    return value
+
+
+def add_jobs_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--jobs", type=positive_int, metavar="N",
+                        help="threads of the model's array work (default: one per CPU)")
+
+
+def apply_jobs(args) -> None:
+    """Size the model's thread pool from ``--jobs`` (before anything uses it)."""
+    from gbump.model.pipeline import workers
+    workers.set_jobs(getattr(args, "jobs", None))
 
 
 def parse_size(text: str) -> tuple[int, int]:

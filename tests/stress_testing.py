@@ -4,7 +4,7 @@
 runs the stream on the RTL (Verilator, one shared build per configuration)
 and asserts, for that frame:
 
-- skipping changes no bit, and the RTL's image is the model's, bit for bit;
+- skipping changes no bit, nor does shading only the visible fragments, and the RTL's image is the model's, bit for bit;
 - every fragment the rasterizer emitted went into the pipeline and came out
   exactly once (one colour per fragment, one bump state per triangle, every
   fragment on the screen and at most once per pixel and triangle);
@@ -25,6 +25,7 @@ from gbump.model.spec.frame_bounds import frame_error_bound
 from gbump.model.pipeline.prepare import prepare_scene
 from gbump.model.spec.records import check_stream
 from gbump.model.pipeline.render import build_frame, render_frame
+from gbump.model.pipeline.visible import render_visible
 from gbump.model.scene.description import load_scene
 from gbump.testbench.simulation.width_audit import audit_stream, overflows
 
@@ -69,6 +70,7 @@ def check_frame(scene, engine: str = "default", size=SIZE):
     off = render_frame(frame, "fixed")
     floats = render_frame(frame, "float")
     assert np.array_equal(on.image, off.image), "skipping changed the image"
+    assert np.array_equal(render_visible(frame.prepared, size, True).image, on.image), "shading the visible differs"
     for render in (on, off):
         stream = render.stream
         check_stream(stream)

@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from gbump.common import parse_size
+from gbump.common import parse_size, positive_int
 
 NAME = "bench"
 HELP = ("benchmark a sweep of configurations on the built-in scenes: error against float and ideal, "
@@ -24,16 +24,6 @@ def _positive(text):
     return value
 
 
-def _count(text):
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, not {text!r}")
-    return value
-
-
 def add_arguments(parser):
     parser.add_argument("-o", "--out", required=True, metavar="DIR",
                         help="output directory: bench.csv, summary.csv, skips.csv, bench.md, bench.json, "
@@ -45,16 +35,16 @@ def add_arguments(parser):
     parser.add_argument("--scenes", metavar="NAMES",
                         help="comma-separated built-in scenes or scene files (default: the paper's six; quick: two)")
     parser.add_argument("--size", type=parse_size, metavar="WxH", help="frame size (default 320x240, quick 96x72)")
-    parser.add_argument("--repeat", type=_count, metavar="N",
+    parser.add_argument("--repeat", type=positive_int, metavar="N",
                         help="timed renders per measurement, median (default 3, quick 1)")
     parser.add_argument("--clock-mhz", type=_positive, default=100.0, metavar="MHZ",
                         help="nominal clock for the RTL's frame time (default 100)")
-    parser.add_argument("--peer-size", type=_count, metavar="N",
+    parser.add_argument("--peer-size", type=positive_int, metavar="N",
                         help="llvmpipe comparison frame, N x N (default 1024, quick 512)")
     parser.add_argument("--no-peer", action="store_true", help="leave out the llvmpipe comparison")
     parser.add_argument("--no-gates", action="store_true", help="leave out the gate counts")
     parser.add_argument("--no-rtl", action="store_true", help="leave out the Verilator co-simulation")
-    parser.add_argument("--jobs", type=_count, default=2, metavar="N", help="parallel Yosys processes (default 2)")
+    parser.add_argument("--jobs", type=positive_int, default=2, metavar="N", help="parallel Yosys processes (default 2)")
     parser.add_argument("--json", action="store_true", help="print the whole report as JSON")
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 
@@ -11,20 +10,10 @@ from gbump.testbench.gates.estimate import FLOWS, PAPER_RANGE, SynthesisError, c
 from gbump.testbench.gates.sweep import load_sweep, run_sweep
 from gbump.testbench.gates.tables import write_outputs
 
-from gbump.common import add_config_option, config_from_args
+from gbump.common import add_config_option, config_from_args, positive_int
 
 NAME = "gates"
 HELP = "synthesize the fragment pipeline with Yosys and report gate equivalents, RAM bits and iCE40 cells"
-
-
-def _jobs(text):
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"--jobs must be a positive integer, not {text!r}")
-    return value
 
 
 def add_arguments(parser):
@@ -36,7 +25,7 @@ def add_arguments(parser):
                         help="sweep TOML file, or a built-in sweep: 'paper' or 'accuracy' (see docs/gates.md)")
     parser.add_argument("--out", metavar="DIR", default="out/gates",
                         help="directory for the sweep's CSV, markdown table and plot (default out/gates)")
-    parser.add_argument("--jobs", type=_jobs, default=2, metavar="N",
+    parser.add_argument("--jobs", type=positive_int, default=2, metavar="N",
                         help="parallel Yosys processes (default 2)")
     parser.add_argument("--no-cache", action="store_true",
                         help=f"synthesize again even if a report is cached, and replace it (cache: {cache_dir()})")

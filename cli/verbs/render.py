@@ -11,7 +11,7 @@ from gbump.model.errors import GbumpError
 
 from gbump.model.progress import task
 
-from gbump.common import add_config_option, config_from_args, parse_size
+from gbump.common import add_config_option, add_jobs_option, apply_jobs, config_from_args, parse_size
 
 NAME = "render"
 HELP = "render a scene (built-in name or TOML file) with the fixed engine, its float twin or the ideal reference"
@@ -34,6 +34,7 @@ def add_arguments(parser):
                         help="print one JSON object with counts, seconds, metrics and what was skipped")
     parser.add_argument("--no-skip", action="store_true",
                         help="turn off the lossless skips (per-triangle light culling, the fragment stage's shortcuts)")
+    add_jobs_option(parser)
 
 
 def run(args) -> int:
@@ -42,6 +43,7 @@ def run(args) -> int:
     from gbump.model.metrics import compare_images, error_image
     from gbump.model.pipeline.prepare import prepare_scene
     from gbump.model.pipeline.render import build_frame, render_frame
+    from gbump.model.pipeline.visible import render_visible
     from gbump.model.scene.description import load_scene
 
     if args.error_image and not args.compare:
@@ -50,19 +52,24 @@ def run(args) -> int:
         if path:
             check_image_output(path)  # before the render, so a bad path costs nothing
     cfg = config_from_args(args)
+    apply_jobs(args)
     scene = load_scene(args.scene)
     start = time.perf_counter()
     prepared = prepare_scene(scene, cfg)
     assets = time.perf_counter() - start
+    # The fixed frame alone is shaded where it shows; a comparison or another engine needs every fragment.
+    visible = args.engine == GOURAUD and args.mode == "fixed" and not args.compare
     with task(f"render {scene.name}") as bar:
-        frame = build_frame(prepared, size=args.size, progress=bar.update)
-    if args.engine == GOURAUD:
-        result = render_frame(frame, args.mode, skip=not args.no_skip)
-    else:
-        result = render_engine(frame, args.engine)
+        if visible:
+            result = render_visible(prepared, args.size, skip=not args.no_skip, progress=bar.update)
+        else:
+            frame = build_frame(prepared, size=args.size, progress=bar.update)
+    if not visible:
+        result = (render_frame(frame, args.mode, skip=not args.no_skip) if args.engine == GOURAUD
+                  else render_engine(frame, args.engine))
     report = {
         "scene": scene.name, "engine": args.engine, "mode": result.mode, "size": list(args.size),
-        "fragments": result.stats["fragments"],
+        "fragments": result.stats["fragments"], "shaded": result.stats.get("shaded", result.stats["fragments"]),
         "triangles": {
             **{key: result.stats[key] for key in ("triangles", "drawn", "culled", "clipped_out", "degenerate_uv")},
             "skipped": result.stats["zero_area"] + result.stats["zero_area_window"],
@@ -97,7 +104,7 @@ def run(args) -> int:
 def _print(report):
     t = report["triangles"]
     print(f"{report['scene']}: {report['mode']} {report['size'][0]}x{report['size'][1]}, "
-          f"{report['fragments']} fragments, {t['drawn']} of {t['triangles']} triangles drawn "
+          f"{report['fragments']} fragments ({report['shaded']} shaded), {t['drawn']} of {t['triangles']} triangles drawn "
           f"({t['culled']} culled, {t['clipped_out']} clipped, {t['skipped']} zero-area skipped), "
           f"{report['seconds']['frame']:.3f} s")
     if "compare" in report:

@@ -27,7 +27,8 @@ import numpy as np
 from gbump.model.pipeline.clipping import clip_triangles
 from gbump.model.config import EngineConfig
 
-__all__ = ["Setup", "Spans", "Fragments", "setup_triangles", "rasterize", "coverage", "window_coords"]
+__all__ = ["Setup", "Spans", "Fragments", "setup_triangles", "depth_buffer", "raster_batches", "rasterize",
+           "coverage", "span_bounds", "window_coords"]
 
 _BATCH_AREA = 1 << 21  # candidate pixels per rasterization pass
 
@@ -168,25 +169,44 @@ def _ceil_div(n, d):
     return -((-n) // d)
 
 
+def depth_buffer(cfg: EngineConfig, size) -> np.ndarray:
+    """The frame's depth buffer, every entry beyond the far plane (``2**depth_bits``).
+
+    Four bytes a pixel where the codes fit, so that a 16384² frame's buffer is 1 GiB.
+    """
+    width, height = size
+    dtype = np.uint32 if cfg.depth_bits < 32 else np.int64
+    return np.full(width * height, 1 << cfg.depth_bits, dtype=dtype)
+
+
+def raster_batches(cfg: EngineConfig, setup: Setup, size, zbuf, progress=None):
+    """Spans and the fragments that pass the early depth test, batch by batch, in stream order.
+
+    Each batch holds about ``_BATCH_AREA`` candidate pixels: consecutive pieces,
+    or rows of one piece whose bounding box alone is larger. ``zbuf``
+    (:func:`depth_buffer`) is tested and updated in place; a batch's spans index
+    ``setup``'s pieces, its fragments' ``row`` its own spans. ``progress``, if
+    given, is called as ``progress(done, total)`` (in pieces) after each batch.
+    """
+    width = size[0]
+    for piece, py, done in _batch_rows(setup, _BATCH_AREA):
+        spans, frags = _raster_rows(cfg, setup, piece, py)
+        yield spans, _early_depth(frags, zbuf, width)
+        if progress is not None:
+            progress(done, len(setup.source))
+
+
 def rasterize(cfg: EngineConfig, setup: Setup, size, progress=None):
     """Spans and every fragment that passes the early depth test, in stream order.
 
     ``progress``, if given, is called as ``progress(done, total)`` (in pieces) after each pass.
     """
-    width, height = size
-    zbuf = np.full(width * height, 1 << cfg.depth_bits, dtype=np.int64)
-    rows = np.maximum(setup.py1 - setup.py0 + 1, 0)
-    cols = np.maximum(setup.px1 - setup.px0 + 1, 0)
-    bounds = _batches(rows * cols)
     span_parts, frag_parts, offset = [], [], 0
-    for start, stop in zip(bounds[:-1], bounds[1:]):
-        spans, frags = _raster_batch(cfg, setup, start, stop, rows[start:stop])
+    for spans, frags in raster_batches(cfg, setup, size, depth_buffer(cfg, size), progress):
         frags.row += offset
         offset += len(spans.piece)
         span_parts.append(spans)
-        frag_parts.append(_early_depth(frags, zbuf, width))
-        if progress is not None:
-            progress(stop, len(setup.source))
+        frag_parts.append(frags)
     spans = Spans(*(_cat([getattr(p, f) for p in span_parts]) for f in ("piece", "y", "x0", "x1")))
     frags = Fragments(*(_cat([getattr(p, f) for p in frag_parts]) for f in ("row", "piece", "x", "y", "depth")))
     return spans, frags
@@ -194,10 +214,7 @@ def rasterize(cfg: EngineConfig, setup: Setup, size, progress=None):
 
 def coverage(cfg: EngineConfig, setup: Setup, size):
     """Every covered (piece, x, y) before any depth test, in stream order (for tests and tools)."""
-    rows = np.maximum(setup.py1 - setup.py0 + 1, 0)
-    cols = np.maximum(setup.px1 - setup.px0 + 1, 0)
-    bounds = _batches(rows * cols)
-    parts = [_raster_batch(cfg, setup, a, b, rows[a:b])[1] for a, b in zip(bounds[:-1], bounds[1:])]
+    parts = [_raster_rows(cfg, setup, piece, py)[1] for piece, py, _ in _batch_rows(setup, _BATCH_AREA)]
     return tuple(_cat([getattr(p, f) for p in parts]) for f in ("piece", "x", "y"))
 
 
@@ -206,19 +223,46 @@ def _cat(parts):
 
 
 def _batches(area):
-    """Piece boundaries so that each batch holds about _BATCH_AREA candidate pixels."""
+    """Piece boundaries so that each batch holds about _BATCH_AREA candidate pixels.
+
+    Only a batch's first piece can hold more (the cuts fall where the running
+    total passes a multiple of the budget); it then gets a batch of its own.
+    """
     total = np.cumsum(area)
     if not len(total):
         return [0, 0]
     cuts = np.searchsorted(total, np.arange(_BATCH_AREA, total[-1], _BATCH_AREA), side="right")
-    return sorted(set([0, *cuts.tolist(), len(area)]))
+    bounds = sorted(set([0, *cuts.tolist(), len(area)]))
+    alone = [a + 1 for a, b in zip(bounds[:-1], bounds[1:]) if b - a > 1 and area[a] > _BATCH_AREA]
+    return sorted(set(bounds + alone))
 
 
-def _raster_batch(cfg, setup, start, stop, rows):
+def _batch_rows(setup: Setup, budget):
+    """(piece, py, pieces done) of each batch's candidate rows, in stream order."""
+    rows = np.maximum(setup.py1 - setup.py0 + 1, 0)
+    cols = np.maximum(setup.px1 - setup.px0 + 1, 0)
+    area = rows * cols
+    bounds = _batches(area)
+    for start, stop in zip(bounds[:-1], bounds[1:]):
+        if stop - start == 1 and area[start] > budget:
+            # One piece larger than a batch: its rows in order, a batch's worth at a time.
+            step = max(budget // int(cols[start]), 1)
+            for r in range(0, int(rows[start]), step):
+                py = setup.py0[start] + np.arange(r, min(r + step, int(rows[start])))
+                yield np.full(len(py), start, dtype=np.int64), py, stop
+            continue
+        count = rows[start:stop]
+        piece = np.repeat(np.arange(start, stop), count)
+        first = np.cumsum(count) - count
+        yield piece, setup.py0[piece] + (np.arange(len(piece)) - np.repeat(first, count)), stop
+
+
+def span_bounds(setup: Setup, piece, py):
+    """First and last covered pixel column of row ``py`` of each ``piece`` (empty where last < first).
+
+    Exact in integers, so any subset of a frame's spans comes out as in the whole frame.
+    """
     s, h = setup, setup.half
-    piece = np.repeat(np.arange(start, stop), rows)
-    first = np.cumsum(rows) - rows
-    py = s.py0[piece] + (np.arange(len(piece)) - np.repeat(first, rows))
     yc = (2 * py + 1) * h
     lo, hi = s.px0[piece], s.px1[piece]
     for k in range(3):
@@ -230,6 +274,11 @@ def _raster_batch(cfg, setup, start, stop, rows):
         lo = np.where(pos, np.maximum(lo, _ceil_div(bias - kk - a * h, np.where(pos, step, 1))), lo)
         hi = np.where(neg, np.minimum(hi, (kk - bias + a * h) // np.where(neg, -step, 1)), hi)
         hi = np.where((a == 0) & (kk < bias), lo - 1, hi)
+    return lo, hi
+
+
+def _raster_rows(cfg, setup, piece, py):
+    lo, hi = span_bounds(setup, piece, py)
     count = hi - lo + 1
     nonempty = count > 0
     piece, py, lo, count = piece[nonempty], py[nonempty], lo[nonempty], count[nonempty]
@@ -257,8 +306,7 @@ def _span_depth(setup: Setup, spans: Spans):
 def _early_depth(frags: Fragments, zbuf, width) -> Fragments:
     """Keep the fragments nearer than every earlier one at their pixel; update ``zbuf``."""
     pix = frags.y * width + frags.x
-    hits = np.bincount(pix, minlength=len(zbuf))
-    shared = hits.take(pix) > 1
+    shared = _shared_pixels(pix)
     if not shared.any():
         # Every pixel is hit once in this batch: each fragment meets only the buffer.
         ok = frags.depth < zbuf.take(pix)
@@ -283,6 +331,23 @@ def _early_depth(frags: Fragments, zbuf, width) -> Fragments:
     ends = np.flatnonzero(np.append(start[1:], True))
     zbuf[p[ends]] = np.minimum(zbuf[p[ends]], running[ends] + (segment[ends] << 33))
     return _select(frags, np.sort(np.concatenate([passed, order[ok]])))
+
+
+def _shared_pixels(pix):
+    """(N,) whether another fragment of the batch lies on the same pixel."""
+    if not len(pix):
+        return np.zeros(0, bool)
+    low, high = int(pix.min()), int(pix.max())
+    if high - low < 8 * len(pix):
+        # A count over the batch's pixel range, not the frame's: batches are small next to 8192² frames.
+        return np.bincount(pix - low, minlength=high - low + 1).take(pix - low) > 1
+    order = np.argsort(pix, kind="stable")
+    p = pix[order]
+    same = p[1:] == p[:-1]
+    shared = np.zeros(len(pix), bool)
+    shared[order[1:][same]] = True
+    shared[order[:-1][same]] = True
+    return shared
 
 
 def _select(frags: Fragments, keep) -> Fragments:

@@ -18,32 +18,33 @@ differ only in what reaches the pixels:
 from __future__ import annotations
 
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from gbump.model.scene.camera import View, make_view
-from gbump.model.pipeline.color_dda import dda_colors, dda_max_steps, dda_setup
+from gbump.model.pipeline import workers
+from gbump.model.pipeline.color_dda import dda_max_steps
 from gbump.model.config import EngineConfig
-from gbump.model.spec.fixedpoint import signed_code, unorm_code
+from gbump.model.spec.fixedpoint import unorm_code
 from gbump.model.spec.fast_stage import fragment_stage_fast
 from gbump.model.spec.fragment import fragment_stage_fixed, fragment_stage_float
 from gbump.model.skip.frame import cull_frame_lights, frame_skip_report
-from gbump.model.pipeline.geometry import float_bump_states, vertex_colors
+from gbump.model.pipeline.geometry import vertex_colors
 from gbump.model.pipeline.interpolate import linear_attribute, perspective_attribute, span_edges
 from gbump.model.pipeline.prepare import PreparedScene, prepare_scene
-from gbump.model.spec.quantize import bary_code, quantize_triangles
 from gbump.model.pipeline.raster import Fragments, Setup, Spans, rasterize, setup_triangles
-from gbump.model.spec.records import FloatFragmentStream, FragmentStream, float_fragment_dtype, fragment_dtype, interpolates
+from gbump.model.pipeline.stream import (drawn_sources, fixed_fragments, fixed_triangles, float_fragments,
+                                         float_triangles, fragment_parts, run_starts, triangle_numbers)
+from gbump.model.spec.records import FloatFragmentStream, FragmentStream
 from gbump.model.scene.description import Scene
 
-__all__ = ["MODES", "Frame", "RenderResult", "render_scene", "build_frame", "render_frame", "compose"]
+__all__ = ["MODES", "Frame", "Scan", "RenderResult", "render_scene", "scan_frame", "frame_part", "build_frame",
+           "render_frame", "compose", "add_time", "fixed_colors", "sum_stage_stats"]
 
 MODES = ("fixed", "float", "ideal")
 
 _PARALLEL_FRAGMENTS = 1 << 17
-_POOL = ThreadPoolExecutor(max_workers=2)
 
 
 @dataclass
@@ -138,23 +139,47 @@ def compose(size, x, y, colors, background) -> np.ndarray:
     return image.reshape(height, width, 3)
 
 
-def _tick(timings, name, start):
+def add_time(timings, name, start):
+    """Add the seconds since ``start`` to ``timings[name]``; the time now."""
     now = time.perf_counter()
     timings[name] = timings.get(name, 0.0) + now - start
     return now
 
 
-def build_frame(scene_or_prepared, cfg: EngineConfig | None = None, size=(640, 480), progress=None) -> Frame:
-    """Geometry, rasterization and depth test of one scene at ``size`` (w, h)."""
-    timings = {}
-    start = time.perf_counter()
+@dataclass
+class Scan:
+    """One scene at one size after geometry and triangle set-up, before any pixel.
+
+    ``corner_colors`` and ``corner_uv`` (S, 3, C) are each piece corner's Gouraud
+    colour and texture coordinate; ``stats`` counts the triangles so far.
+    """
+
+    prepared: PreparedScene
+    view: View
+    size: tuple
+    setup: Setup
+    corner_colors: np.ndarray
+    corner_uv: np.ndarray
+    stats: dict
+
+    @property
+    def cfg(self) -> EngineConfig:
+        return self.prepared.cfg
+
+
+def _prepared(scene_or_prepared, cfg, timings):
     if isinstance(scene_or_prepared, Scene):
+        start = time.perf_counter()
         prepared = prepare_scene(scene_or_prepared, cfg or EngineConfig())
-        start = _tick(timings, "assets", start)
-    else:
-        prepared = scene_or_prepared
-        if cfg is not None and cfg != prepared.cfg:
-            raise ValueError("the scene was prepared for another configuration; prepare it again")
+        add_time(timings, "assets", start)
+        return prepared
+    if cfg is not None and cfg != scene_or_prepared.cfg:
+        raise ValueError("the scene was prepared for another configuration; prepare it again")
+    return scene_or_prepared
+
+
+def scan_frame(prepared: PreparedScene, size) -> Scan:
+    """Geometry stage and triangle set-up of a prepared scene at ``size`` (w, h)."""
     cfg, geo, scene = prepared.cfg, prepared.geometry, prepared.scene
     view = make_view(scene.camera, *size)
     colors = vertex_colors(geo, view, scene)
@@ -162,32 +187,43 @@ def build_frame(scene_or_prepared, cfg: EngineConfig | None = None, size=(640, 4
     zero_area = prepared.frames[3]
     candidates = np.flatnonzero(~zero_area)
     cull = np.array([obj.cull for obj in geo.objects], bool)[geo.triangle_object[candidates]]
-    start = _tick(timings, "geometry", start)
     stats = {"triangles": len(geo.triangles), "zero_area": int(np.count_nonzero(zero_area))}
     setup = setup_triangles(cfg, clip, geo.triangles[candidates], cull, size, stats)
     setup.source = candidates[setup.source]
-    spans, frags = rasterize(cfg, setup, size, progress)
-    edges = span_edges(setup, spans)
-    source = setup.source.take(frags.piece)
-    corner_uv = np.einsum("ski,sic->skc", setup.weights, geo.uvs[geo.triangles[setup.source]])
-    uv = perspective_attribute(setup, spans, frags, corner_uv, edges)
-    corner_colors = np.einsum("ski,sic->skc", setup.weights, colors[geo.triangles[setup.source]])
-    first = _run_starts(source)
-    stats.update({
+    corners = geo.triangles[setup.source]
+    corner_uv = np.einsum("ski,sic->skc", setup.weights, geo.uvs[corners])
+    corner_colors = np.einsum("ski,sic->skc", setup.weights, colors[corners])
+    return Scan(prepared, view, tuple(size), setup, corner_colors, corner_uv, stats)
+
+
+def frame_part(scan: Scan, spans: Spans, frags: Fragments, stats=None, timings=None) -> Frame:
+    """The :class:`Frame` of some of a scan's fragments (``frags.row`` indexes ``spans``)."""
+    edges = span_edges(scan.setup, spans)
+    source = scan.setup.source.take(frags.piece)
+    uv = perspective_attribute(scan.setup, spans, frags, scan.corner_uv, edges)
+    return Frame(scan.prepared, scan.view, scan.size, scan.setup, spans, frags, source, uv, scan.corner_colors,
+                 dict(scan.stats) if stats is None else stats, timings or {}, edges)
+
+
+def build_frame(scene_or_prepared, cfg: EngineConfig | None = None, size=(640, 480), progress=None) -> Frame:
+    """Geometry, rasterization and depth test of one scene at ``size`` (w, h)."""
+    timings = {}
+    prepared = _prepared(scene_or_prepared, cfg, timings)
+    start = time.perf_counter()
+    scan = scan_frame(prepared, size)
+    start = add_time(timings, "geometry", start)
+    spans, frags = rasterize(prepared.cfg, scan.setup, size, progress)
+    frame = frame_part(scan, spans, frags, timings=timings)
+    first = run_starts(frame.source)
+    frame.stats.update({
         "drawn": int(len(first)),
-        "degenerate_uv": int(np.count_nonzero(prepared.frames[4][source[first]])),
-        "fragments": int(len(source)),
-        "dda_max_steps": dda_max_steps(setup, spans),
+        "degenerate_uv": int(np.count_nonzero(prepared.frames[4][frame.source[first]])),
+        "fragments": int(len(frame.source)),
+        "shaded": int(len(frame.source)),
+        "dda_max_steps": dda_max_steps(scan.setup, spans),
     })
-    _tick(timings, "raster", start)
-    return Frame(prepared, view, tuple(size), setup, spans, frags, source, uv, corner_colors, stats, timings, edges)
-
-
-def _run_starts(sorted_values) -> np.ndarray:
-    """Indices where a run of equal values starts in a non-decreasing array."""
-    if not len(sorted_values):
-        return np.zeros(0, np.int64)
-    return np.flatnonzero(np.concatenate([[True], sorted_values[1:] != sorted_values[:-1]]))
+    add_time(timings, "raster", start)
+    return frame
 
 
 def render_scene(scene, cfg: EngineConfig | None = None, mode: str = "fixed", size=(640, 480),
@@ -212,27 +248,33 @@ def render_frame(frame: Frame, mode: str = "fixed", skip: bool = False) -> Rende
         from gbump.model.pipeline.ideal import ideal_colors
         colors = ideal_colors(frame)
         background = np.asarray(frame.prepared.scene.background, dtype=np.float64)
-        start = _tick(timings, "fragment", start)
+        start = add_time(timings, "fragment", start)
     else:
-        triangle_index, float_tri, normals, indices, texels = _stream_parts(frame, mode)
-        start = _tick(timings, "stream", start)
+        used = drawn_sources(frame.source)
+        triangle_index = triangle_numbers(frame.source)
+        float_tri = float_triangles(frame.prepared, frame.view, used)
+        normals, indices, texels = fragment_parts(frame, mode)
+        start = add_time(timings, "stream", start)
         if mode == "fixed":
-            stream = reference = _fixed_stream(frame, triangle_index, float_tri, normals, indices, texels)
+            tri, tables, palette = fixed_triangles(frame.prepared, float_tri, used)
+            frag = fixed_fragments(frame, triangle_index, normals, indices, texels)
+            stream = reference = FragmentStream(cfg, tri, frag, tables, palette)
             cull = None
             if skip:
                 stream, cull = cull_frame_lights(frame, stream)
-            start = _tick(timings, "stream", start)
-            colors, stats["stage"] = _fixed_colors(stream, fragment_stage_fast if skip else fragment_stage_fixed)
+            start = add_time(timings, "stream", start)
+            colors, stats["stage"] = fixed_colors(stream, fragment_stage_fast if skip else fragment_stage_fixed)
             background = unorm_code(frame.prepared.scene.background, cfg.color_max).astype(np.uint16)
         else:
-            float_stream = _float_stream(frame, triangle_index, float_tri, normals, indices, texels)
-            start = _tick(timings, "stream", start)
+            frag = float_fragments(frame, triangle_index, normals, texels)
+            float_stream = FloatFragmentStream(cfg, float_tri, frag)
+            start = add_time(timings, "stream", start)
             colors = fragment_stage_float(float_stream)
             background = np.asarray(frame.prepared.scene.background, dtype=np.float64)
-        start = _tick(timings, "fragment", start)
+        start = add_time(timings, "fragment", start)
     xy = (frame.fragments.x, frame.fragments.y)
     image = compose(frame.size, *xy, colors, background)
-    _tick(timings, "compose", start)
+    add_time(timings, "compose", start)
     timings["frame"] = sum(v for k, v in timings.items() if k != "assets")
     if mode == "fixed":
         # Bookkeeping, outside the frame's time.
@@ -241,21 +283,28 @@ def render_frame(frame: Frame, mode: str = "fixed", skip: bool = False) -> Rende
                         stats, timings, xy)
 
 
-def _fixed_colors(stream: FragmentStream, stage=fragment_stage_fixed):
-    """``stage`` (the fixed fragment stage) on the stream, in two halves on two threads for large frames.
+def fixed_colors(stream: FragmentStream, stage=fragment_stage_fixed):
+    """``stage`` (the fixed fragment stage) on the stream, in parts on the pool's threads for large frames.
 
-    NumPy releases the GIL inside its array loops, so the halves overlap on a
-    two-core machine; the colours are those of one call, and so are the event
+    NumPy releases the GIL inside its array loops, so the parts overlap on
+    several cores; the colours are those of one call, and so are the event
     counts, which are summed.
     """
     n = len(stream.fragments)
-    if n < _PARALLEL_FRAGMENTS:
+    parts = min(workers.jobs(), max(n // _PARALLEL_FRAGMENTS, 1))
+    if parts == 1:
         stats = {}
         return stage(stream, stats), stats
-    halves = [FragmentStream(stream.cfg, stream.triangles, stream.fragments[a:b], stream.power_tables, stream.palette)
-              for a, b in ((0, n // 2), (n // 2, n))]
-    parts = [{}, {}]
-    colors = list(_POOL.map(stage, halves, parts))
+    cuts = [n * i // parts for i in range(parts + 1)]
+    pieces = [FragmentStream(stream.cfg, stream.triangles, stream.fragments[a:b], stream.power_tables, stream.palette)
+              for a, b in zip(cuts[:-1], cuts[1:])]
+    counts = [{} for _ in pieces]
+    colors = list(workers.pool().map(stage, pieces, counts))
+    return np.concatenate(colors), sum_stage_stats(counts)
+
+
+def sum_stage_stats(parts) -> dict:
+    """The fragment stage's event counts of several parts of a stream, summed."""
     stats = {}
     for part in parts:
         for key, value in part.items():
@@ -263,85 +312,4 @@ def _fixed_colors(stream: FragmentStream, stage=fragment_stage_fixed):
                 stats[key] = [a + b for a, b in zip(stats.get(key, [0] * len(value)), value)]
             else:
                 stats[key] = stats.get(key, 0) + value
-    return np.concatenate(colors), stats
-
-
-def _stream_parts(frame: Frame, mode: str):
-    """What both engine modes share: triangle numbering, float bump states, normals, texels.
-
-    Float normals are made only where they are used: the float mode, the
-    direct mode (whose codes quantize them) and the skip test.
-    """
-    prepared, cfg = frame.prepared, frame.cfg
-    geo = prepared.geometry
-    first = _run_starts(frame.source)
-    used = frame.source[first]
-    triangle_index = np.repeat(np.arange(len(first)), np.diff(np.append(first, len(frame.source))))
-    float_tri = float_bump_states(cfg, geo, frame.view, prepared.scene, prepared.frames, used, prepared.tangents)
-    n = len(frame.source)
-    palette_mode = prepared.palettes is not None
-    want_normals = mode == "float" or not palette_mode or cfg.skip_unperturbed
-    normals = np.empty((n, 3)) if want_normals else None
-    indices = np.zeros(n, dtype=np.int64) if palette_mode else None
-    texels = None
-    obj_of = geo.triangle_object.take(frame.source)
-    single = len(geo.objects) == 1
-    for k, bump in enumerate(prepared.bump_maps):
-        sel = slice(None) if single else np.flatnonzero(obj_of == k)
-        uv = frame.uv[sel]
-        if palette_mode:
-            indices[sel] = prepared.palette_indices[k].take(bump.nearest_index(uv))
-            if want_normals:
-                normals[sel] = prepared.palettes[prepared.palette_of[k]].normals[indices[sel]]
-        else:
-            normals[sel] = bump.sample(uv)
-        texture = prepared.textures[k]
-        if texture is not None:
-            if texels is None:
-                texels = np.ones((n, 3))
-            texels[sel] = texture.sample(uv)
-    if cfg.skip_unperturbed:
-        # The hardware recognises the unperturbed normal by its code; give the float
-        # rendering exactly (0, 0, 1) wherever the code is that one, so both skip alike.
-        codes = signed_code(normals, cfg.normal_bits)
-        flat = (codes[:, 0] == 0) & (codes[:, 1] == 0) & (codes[:, 2] == cfg.normal_one - 1)
-        normals[flat] = (0.0, 0.0, 1.0)
-    return triangle_index, float_tri, normals, indices, texels
-
-
-def _fixed_stream(frame, triangle_index, float_tri, normals, indices, texels) -> FragmentStream:
-    cfg, prepared = frame.cfg, frame.prepared
-    tri, tables = quantize_triangles(cfg, float_tri)
-    frag = np.zeros(len(triangle_index), dtype=fragment_dtype(cfg))
-    frag["triangle"] = triangle_index
-    frag["x"], frag["y"] = frame.fragments.x, frame.fragments.y
-    dda = dda_setup(cfg, frame.setup, frame.corner_colors)
-    frag["gouraud"] = dda_colors(cfg, frame.setup, frame.spans, frame.fragments, dda)
-    frag["texel"] = cfg.color_max if texels is None else unorm_code(texels, cfg.color_max)
-    if interpolates(cfg):
-        frag["bary"] = bary_code(frame.weights(), cfg.interp_frac_bits)
-    palette = None
-    if indices is not None:
-        frag["index"] = indices
-        palette = np.stack([p.codes for p in prepared.palettes])
-        if len(palette) == 1:
-            palette = palette[0]
-        else:
-            objects = prepared.geometry.triangle_object[frame.source[_run_starts(frame.source)]]
-            tri["palette"] = np.asarray(prepared.palette_of)[objects]
-    else:
-        frag["normal"] = signed_code(normals, cfg.normal_bits)
-    return FragmentStream(cfg, tri, frag, tables, palette)
-
-
-def _float_stream(frame, triangle_index, float_tri, normals, indices, texels) -> FloatFragmentStream:
-    cfg = frame.cfg
-    frag = np.zeros(len(triangle_index), dtype=float_fragment_dtype(cfg))
-    frag["triangle"] = triangle_index
-    frag["x"], frag["y"] = frame.fragments.x, frame.fragments.y
-    frag["gouraud"] = frame.gouraud()
-    frag["texel"] = 1.0 if texels is None else texels
-    frag["normal"] = normals
-    if interpolates(cfg):
-        frag["bary"] = frame.weights()
-    return FloatFragmentStream(cfg, float_tri, frag)
+    return stats

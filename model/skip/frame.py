@@ -127,17 +127,19 @@ def _stream_sources(frame):
     return _distinct(frame.source)
 
 
-def cull_frame_lights(frame, stream: FragmentStream):
+def cull_frame_lights(frame, stream: FragmentStream, used=None):
     """``stream`` with every light slot disabled that adds exactly nothing to its triangle.
 
     Returns ``(stream, report)``; ``report`` counts ``light_slots_disabled``,
     ``triangles_touched`` and ``triangles_dark`` (every light now off), or says
-    why nothing was culled.
+    why nothing was culled. ``used`` is the input triangle of each of the
+    stream's triangles (default: the runs of ``frame.source``).
     """
     cfg, prepared = frame.cfg, frame.prepared
     if interpolates(cfg):
         return stream, {"applied": False, "reason": "interpolated light or half vectors vary over a triangle"}
-    used = _stream_sources(frame)
+    if used is None:
+        used = _stream_sources(frame)
     objects = prepared.geometry.triangle_object[used]
     maps = {int(k): map_cones(prepared, int(k)) for k in np.unique(objects)}
     test = np.flatnonzero(_candidates(cfg, stream.triangles, objects, maps))
@@ -231,12 +233,19 @@ def _triangle_counts(frame) -> dict:
     }
 
 
-def frame_skip_report(frame, reference: FragmentStream, culled: FragmentStream | None, cull: dict | None) -> dict:
+def frame_skip_report(frame, reference: FragmentStream, culled: FragmentStream | None, cull: dict | None,
+                      counts=None, shaded=None) -> dict:
     """What one frame skipped (JSON-ready): ``reference`` is its stream before culling,
-    ``culled`` after (None when skipping is off)."""
+    ``culled`` after (None when skipping is off).
+
+    ``counts`` is :func:`fragments_per_triangle` of the whole stream, if the
+    reference holds only its triangles; ``shaded`` the same of the fragments
+    the model shaded, if it shaded fewer (``model_fast_paths`` counts its work).
+    """
     cfg = frame.cfg
     stream = culled if culled is not None else reference
-    counts = fragments_per_triangle(reference)   # culling changes enables, not fragments
+    if counts is None:
+        counts = fragments_per_triangle(reference)   # culling changes enables, not fragments
     before, after = light_cycles(reference, counts), light_cycles(stream, counts)
     report = {
         "enabled": culled is not None,
@@ -251,5 +260,5 @@ def frame_skip_report(frame, reference: FragmentStream, culled: FragmentStream |
         report["unperturbed"] = {"fragments": int(counts[1].sum()),
                                  "light_cycles_saved": int((counts[1] * (np.maximum(lights, 1) - 1)).sum())}
     if culled is not None:
-        report["model_fast_paths"] = fast_path_work(stream, counts)
+        report["model_fast_paths"] = fast_path_work(stream, counts if shaded is None else shaded)
     return report

@@ -233,11 +233,11 @@ def fast_path_work(stream: FragmentStream, counts=None) -> dict:
     (every shortcut on). ``counts`` is :func:`fragments_per_triangle`, if at hand."""
     cfg: EngineConfig = stream.cfg
     tri = stream.triangles
-    blending, _ = counts if counts is not None else fragments_per_triangle(stream)
+    blending, passed = counts if counts is not None else fragments_per_triangle(stream)
     units = [name for name, present in (("diffuse_color", cfg.diffuse_unit), ("specular_color", cfg.specular_unit))
              if present]
     evaluated = _slot_enables(cfg, tri) * blending[:, None]            # (T, n) per unit
-    total = len(stream.fragments) * cfg.n_lights * len(units)
+    total = int(blending.sum() + passed.sum()) * cfg.n_lights * len(units)
     unit_k = int((evaluated * (tri["k"] >= cfg.k_one)).sum()) * len(units)
     black = sum(int((evaluated * ~np.any(tri[name] != 0, axis=-1)).sum()) for name in units)
     return {"specification": total, "enabled_only": total - int(evaluated.sum()) * len(units),

@@ -1,0 +1,161 @@
+"""A fixed frame shaded only where it shows, in bounded memory.
+
+The hardware receives every fragment that passes the early depth test (the
+stream of ``render.py``); the frame buffer keeps the last of them at each
+pixel. :func:`render_visible` rasterizes the triangles batch by batch against
+the whole frame's depth buffer, remembering only each pixel's last writer
+(its piece), then builds the stream's records for those fragments alone and
+shades them, batch by batch (on the pool's threads). Every record is made from the
+fragment's own piece, pixel and span, and the triangle records for the
+stream's triangles as a whole, so each shaded fragment's colour, and the
+image, are those of the full stream bit for bit (``tests/test_visible.py``).
+
+Peak memory is the depth buffer, the last-writer buffer and the image (4 + 4
++ 6 bytes a pixel), one batch's working set, and what the stream's fragments
+are made from: each span's piece, row and first column and each fragment's
+span and column (32 bytes a span, 8 a fragment).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from gbump.model.pipeline import workers
+from gbump.model.pipeline.color_dda import dda_max_steps, dda_setup
+from gbump.model.pipeline.raster import Fragments, depth_buffer, raster_batches
+from gbump.model.pipeline.render import (RenderResult, add_time, build_frame, frame_part, render_frame, scan_frame,
+                                         sum_stage_stats)
+from gbump.model.pipeline.stream import fixed_fragments, fixed_triangles, float_triangles, fragment_parts
+from gbump.model.skip.frame import cull_frame_lights, frame_skip_report
+from gbump.model.spec.fast_stage import fragment_stage_fast
+from gbump.model.spec.fixedpoint import unorm_code
+from gbump.model.spec.fragment import fragment_stage_fixed
+from gbump.model.spec.records import FragmentStream, fragment_dtype
+
+__all__ = ["render_visible"]
+
+
+
+def render_visible(prepared, size, skip: bool = False, progress=None) -> RenderResult:
+    """The ``fixed`` image of ``render_frame(build_frame(prepared, size=size), "fixed", skip)``.
+
+    ``stats["fragments"]`` counts the stream's fragments, ``stats["shaded"]``
+    those the model shaded; ``colors`` and ``xy`` are the shaded ones', in
+    stream order, and ``stream`` is None. With ``skip_unperturbed`` the skip
+    report needs every fragment's normal, so the whole stream is made.
+    """
+    if prepared.cfg.skip_unperturbed:
+        return render_frame(build_frame(prepared, size=size, progress=progress), "fixed", skip)
+    cfg = prepared.cfg
+    timings = {}
+    start = time.perf_counter()
+    scan = scan_frame(prepared, size)
+    start = add_time(timings, "geometry", start)
+    zbuf, owner, per_source, steps, batches = _last_writers(scan, progress)
+    used = np.flatnonzero(per_source)
+    rank = np.cumsum(per_source > 0) - 1
+    stats = dict(scan.stats)
+    stats.update({
+        "drawn": int(len(used)),
+        "degenerate_uv": int(np.count_nonzero(prepared.frames[4][used])),
+        "fragments": int(per_source.sum()),
+        "dda_max_steps": steps,
+    })
+    start = add_time(timings, "raster", start)
+    tri, tables, palette = fixed_triangles(prepared, float_triangles(prepared, scan.view, used), used)
+    reference = FragmentStream(cfg, tri, np.zeros(0, fragment_dtype(cfg)), tables, palette)
+    stream, cull = cull_frame_lights(scan, reference, used) if skip else (reference, None)
+    dda = dda_setup(cfg, scan.setup, scan.corner_colors)
+    start = add_time(timings, "stream", start)
+    background = unorm_code(prepared.scene.background, cfg.color_max).astype(np.uint16)
+    width, height = size
+    image = np.empty((width * height, 3), np.uint16)
+    image[:] = background
+    stage = fragment_stage_fast if skip else fragment_stage_fixed
+
+    def shade(batch):
+        return _shade(scan, stream, rank, dda, stage, image, owner, zbuf, batch)
+
+    if len(batches) > 1 and workers.jobs() > 1:
+        parts = list(workers.pool().map(shade, batches))
+    else:
+        parts = [shade(batch) for batch in batches]
+    _share(timings, time.perf_counter() - start, parts)
+    del batches, owner, zbuf
+    colors = np.concatenate([p[0] for p in parts]) if parts else np.zeros((0, 3), np.uint16)
+    pix = np.concatenate([p[1] for p in parts]) if parts else np.zeros(0, np.int64)
+    stats["shaded"] = int(len(pix))
+    counts = (per_source[used], np.zeros(len(used), np.int64))
+    shaded = (np.bincount(np.concatenate([p[2] for p in parts]) if parts else np.zeros(0, np.int64),
+                          minlength=len(used)), counts[1])
+    start = time.perf_counter()
+    image = image.reshape(height, width, 3)
+    add_time(timings, "compose", start)
+    timings["frame"] = sum(timings.values())
+    scan.stats = stats
+    stats["skip"] = frame_skip_report(scan, reference, stream if skip else None, cull, counts, shaded)
+    y = (pix // width).astype(np.int32)
+    xy = ((pix - y.astype(np.int64) * width).astype(np.int32), y)
+    return RenderResult("fixed", scan.size, image, None, None, colors, background, cfg.color_max, stats, timings, xy)
+
+
+def _last_writers(scan, progress):
+    """One pass over the batches: depth buffer, last writer (piece, -1 for none) of each pixel,
+    stream fragments per input triangle, the colour DDA's longest walk, and each batch's
+    spans with its fragments' span and column (what the stream's fragments are made from)."""
+    cfg, setup = scan.cfg, scan.setup
+    width, height = scan.size
+    zbuf = depth_buffer(cfg, scan.size)
+    owner = np.full(width * height, -1, dtype=np.int32)
+    per_source = np.zeros(len(scan.prepared.geometry.triangles), np.int64)
+    steps, batches = 0, []
+    for spans, frags in raster_batches(cfg, setup, scan.size, zbuf, progress):
+        steps = max(steps, dda_max_steps(setup, spans))
+        if not len(frags.x):
+            continue
+        pix = frags.y * width + frags.x
+        # The batch's last writer of a pixel is the one fragment that set its depth.
+        last = frags.depth == zbuf.take(pix)
+        owner[pix[last]] = frags.piece[last]
+        per_source += np.bincount(setup.source.take(frags.piece), minlength=len(per_source))
+        batches.append((spans, frags.row.astype(np.int32), frags.x.astype(np.int32)))
+    return zbuf, owner, per_source, steps, batches
+
+
+def _shade(scan, stream, rank, dda, stage, image, owner, zbuf, batch):
+    """Colours, pixels, stream triangles and (stream, fragment) seconds of one batch's visible
+    fragments, whose colours are written into ``image``."""
+    start = time.perf_counter()
+    width = scan.size[0]
+    spans, row, x = batch
+    row = row.astype(np.int64)
+    piece, y = spans.piece.take(row), spans.y.take(row)
+    pix = y * width + x
+    # A fragment shows if no later one took its pixel (a piece covers a pixel once).
+    keep = owner.take(pix) == piece
+    if not keep.all():
+        row, piece, y, pix = row[keep], piece[keep], y[keep], pix[keep]
+    frags = Fragments(row, piece, pix - y * width, y, zbuf.take(pix).astype(np.int64))
+    frame = frame_part(scan, spans, frags)
+    normals, indices, texels = fragment_parts(frame, "fixed")
+    triangle = rank.take(frame.source)
+    low = int(triangle[0]) if len(triangle) else 0
+    high = int(triangle[-1]) + 1 if len(triangle) else 0
+    frag = fixed_fragments(frame, triangle - low, normals, indices, texels, dda)
+    part = FragmentStream(stream.cfg, stream.triangles[low:high], frag, stream.power_tables, stream.palette)
+    made = time.perf_counter()
+    colors = stage(part)
+    image[pix] = colors
+    return colors, pix, triangle, (made - start, time.perf_counter() - made)
+
+
+def _share(timings, seconds, parts):
+    """Split the shading's wall time between ``stream`` and ``fragment`` as the parts spent it
+    (they overlap on the pool's threads)."""
+    made = sum(p[3][0] for p in parts)
+    staged = sum(p[3][1] for p in parts)
+    total = made + staged or 1.0
+    timings["stream"] = timings.get("stream", 0.0) + seconds * made / total
+    timings["fragment"] = seconds * staged / total
