@@ -21,12 +21,13 @@ VERBS = ["config", "gates", "verilog", "cosim", "render", "figures", "compare", 
 BROKEN_PIPE = 141
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(verbs=VERBS) -> argparse.ArgumentParser:
+    """The parser of ``verbs`` (default: all of them)."""
     parser = argparse.ArgumentParser(
         prog="gbump",
         description="Gouraud bump-mapping engine: golden model, RTL generator and co-verification.")
     sub = parser.add_subparsers(dest="verb", required=True, metavar="VERB")
-    for verb in VERBS:
+    for verb in verbs:
         module = importlib.import_module(f"gbump.verbs.{verb.replace('-', '_')}")
         p = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
         module.add_arguments(p)
@@ -36,7 +37,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    words = sys.argv[1:] if argv is None else list(argv)
+    # A run of one verb imports that verb alone (start-up time); anything else gets the whole parser.
+    verbs = [words[0]] if words and words[0] in VERBS else VERBS
+    args = build_parser(verbs).parse_args(words)
     # Warnings are held back: beside an error they would only bury its one line.
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("default")

@@ -11,21 +11,29 @@ from __future__ import annotations
 
 import hashlib
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
+from gbump.model import cache
+from gbump.model.scene import bumpmap, heightfield
 from gbump.model.scene.bumpmap import BumpMap, Map2D, make_bump_map, make_texture
 from gbump.model.config import EngineConfig
 from gbump.model.errors import SceneError
 from gbump.model.pipeline.geometry import SceneGeometry, bump_frames, vertex_tangents
 from gbump.model.scene.mesh import Mesh, cylinder, rectangle, sphere, teapot, torus
 from gbump.model.scene.obj import read_obj
+from gbump.model.spec import palette as palette_module
 from gbump.model.spec.palette import Palette, build_palette
 from gbump.model.scene.description import Scene
 
 __all__ = ["PreparedScene", "prepare_scene", "object_mesh"]
 
 _PALETTES: dict[str, Palette] = {}
+# Bump maps and palettes on disk, keyed by what makes them and the code that does.
+_ASSETS = cache.DiskCache("assets", 512 << 20)
+_MAP_CODE = b"".join(Path(m.__file__).read_bytes() for m in (bumpmap, heightfield))
+_PALETTE_CODE = Path(palette_module.__file__).read_bytes()
 
 
 @dataclass
@@ -93,7 +101,7 @@ def prepare_scene(scene: Scene, cfg: EngineConfig) -> PreparedScene:
     frames = bump_frames(geo.positions, geo.uvs, geo.triangles)
     tangents = vertex_tangents(geo.positions, geo.triangles, frames)
     where = [f"{scene.source}: {obj.key}" for obj in scene.objects]
-    maps = [make_bump_map(obj.bump, scene.base_dir, w + ".bump") for obj, w in zip(scene.objects, where)]
+    maps = [_bump_map(obj.bump, scene.base_dir, w + ".bump") for obj, w in zip(scene.objects, where)]
     textures = [make_texture(obj.material, scene.base_dir, w + ".material") for obj, w in zip(scene.objects, where)]
     palettes = palette_of = indices = None
     if cfg.normal_source == "palette":
@@ -110,10 +118,39 @@ def _map_key(cfg, bump: BumpMap) -> str:
     return f"{digest}/{bump.values.shape}/{cfg.palette_index_bits}/{cfg.normal_bits}"
 
 
+def _bump_map(spec, base_dir, where) -> BumpMap:
+    """``make_bump_map``, its normals kept on disk by the map's description (and image file)."""
+    try:
+        source = (Path(base_dir) / spec.file).read_bytes() if spec.file else b""
+    except OSError:
+        return make_bump_map(spec, base_dir, where)   # which names what is wrong with the file
+    key = cache.digest(repr(spec), source, _MAP_CODE)
+    entry = _ASSETS.load(key)
+    if entry is not None:
+        return BumpMap(entry["normals"], spec.repeat, spec.filter)
+    bump = make_bump_map(spec, base_dir, where)
+    _ASSETS.store(key, {"normals": bump.values})
+    return bump
+
+
 def _palette(cfg, key, bump: BumpMap) -> Palette:
-    """The palette of one bump map (each map gets its own, selected per triangle), cached."""
+    """The palette of one bump map (each map gets its own, selected per triangle), cached
+    in memory and on disk by the map's content."""
     if key not in _PALETTES:
         if len(_PALETTES) > 16:
             _PALETTES.clear()
-        _PALETTES[key] = build_palette(cfg, bump.values)
+        _PALETTES[key] = _stored_palette(cfg, key, bump)
     return _PALETTES[key]
+
+
+def _stored_palette(cfg, key, bump: BumpMap) -> Palette:
+    disk_key = cache.digest(key, _PALETTE_CODE)
+    entry = _ASSETS.load(disk_key)
+    if entry is not None:
+        return Palette(entry["normals"], entry["codes"], entry["indices"], float(entry["mean_error_deg"]),
+                       float(entry["max_error_deg"]))
+    made = build_palette(cfg, bump.values)
+    _ASSETS.store(disk_key, {"normals": made.normals, "codes": made.codes, "indices": made.indices,
+                             "mean_error_deg": np.float64(made.mean_error_deg),
+                             "max_error_deg": np.float64(made.max_error_deg)})
+    return made

@@ -1,15 +1,25 @@
-"""Speed of whole frames: the ``bench-torus`` scene in ``fixed`` mode against Mesa llvmpipe.
+"""Speed of whole frames against Mesa llvmpipe, co-verification's rate and peak memory, in one run.
 
-    python -m gbump.testbench.bench.render [--size 1024] [--frames 5] [--json]
+    python -m gbump.testbench.bench.render [--size 1024] [--frames 5] [--memory 1024,4096,8192] [--json]
 
 The peer (``shared/peers/llvmpipe_torus.py``) renders the same kind of frame —
 the 40,000-triangle torus, sphere-cap map, 4 distant lights, per-pixel in
-float on the CPU — through moderngl/EGL. Both are timed in the same run,
-the peer before and after the model, and the result is reported as a ratio
-to the mean of the two peer runs and to the faster one (machines here are
-noisy: never compare against a number written down).
-Without moderngl or EGL the peer is skipped with a message and only the
-model's times are reported.
+float on the CPU — through moderngl/EGL. In one run, on ``bench-torus``:
+
+- the peer's frame, before and after everything else (machines here are
+  noisy: every figure is a ratio to the mean of the two peer runs);
+- the model's frame as ``gbump render`` computes it (fixed, skipping on,
+  shading the visible fragments; assets prepared once, median of
+  ``--frames``), and its stages;
+- the whole ``gbump render`` process (median of three, after one that fills
+  the asset cache), start-up and imports included;
+- ``gbump cosim`` at the same size as a whole process: fragment-light cycles
+  per second end to end, first with the model's stream cached from an
+  earlier run (the repeated co-simulation) and the RTL's share of it;
+- the peak resident memory of ``gbump render`` at each ``--memory`` size.
+
+Without moderngl or EGL the peer is left out with the reason, and the
+ratios with it.
 """
 
 from __future__ import annotations
@@ -21,15 +31,11 @@ import re
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
-from gbump.model.config import EngineConfig
-from gbump.model.pipeline.prepare import prepare_scene
-from gbump.model.pipeline.render import render_scene
-from gbump.model.scene.description import load_scene
-
-GOAL_RATIO = 8.0
+GOALS = {"frame": 3.0, "process": 6.0, "cosim_cycles_per_s": 2e6, "peak_8192_bytes": 4e9}
 STAGES = ("geometry", "raster", "stream", "fragment", "compose")
 
 
@@ -61,16 +67,20 @@ def run_peer(peer: Path, size: int):
 
 
 def time_model(size: int, frames: int):
-    cfg = EngineConfig()
-    scene = load_scene("bench-torus")
+    """The model's frame as ``gbump render`` computes it, median of ``frames`` after a warm-up."""
+    from gbump.model.config import EngineConfig
+    from gbump.model.pipeline.prepare import prepare_scene
+    from gbump.model.pipeline.visible import render_visible
+    from gbump.model.scene.description import load_scene
+
     start = time.perf_counter()
-    prepared = prepare_scene(scene, cfg)
+    prepared = prepare_scene(load_scene("bench-torus"), EngineConfig())
     assets = time.perf_counter() - start
-    render_scene(prepared, cfg, "fixed", (size, size))  # warm-up, as the peer's first frame
+    render_visible(prepared, (size, size), skip=True)   # warm-up, as the peer's first frame
     totals, stages, stats = [], {name: [] for name in STAGES}, None
     for _ in range(frames):
         start = time.perf_counter()
-        result = render_scene(prepared, cfg, "fixed", (size, size))
+        result = render_visible(prepared, (size, size), skip=True)
         totals.append(time.perf_counter() - start)
         for name in STAGES:
             stages[name].append(result.timings.get(name, 0.0))
@@ -80,54 +90,146 @@ def time_model(size: int, frames: int):
         "frame_ms": statistics.median(totals) * 1e3,
         "stages_ms": {name: statistics.median(values) * 1e3 for name, values in stages.items()},
         "fragments": stats["fragments"],
+        "shaded": stats["shaded"],
         "triangles_drawn": stats["drawn"],
         "triangles": stats["triangles"],
     }
+
+
+def _gbump(*words):
+    return [sys.executable, "-m", "gbump", *words]
+
+
+def time_process(size: int, runs: int = 3):
+    """Wall seconds of the whole ``gbump render`` process (median), after one that fills the caches."""
+    command = _gbump("render", "bench-torus", "--size", f"{size}x{size}", "--json")
+    _child(command)
+    times = [_child(command)[0] for _ in range(runs)]
+    return {"process_s": statistics.median(times), "runs_s": times}
+
+
+def _child(command):
+    """(wall seconds, peak resident bytes, stdout) of one child process.
+
+    ``os.wait4`` gives the child's own peak (``getrusage(RUSAGE_CHILDREN)`` would
+    give the largest of every child so far).
+    """
+    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
+        start = time.perf_counter()
+        child = subprocess.Popen(command, stdout=out, stderr=err, text=True)
+        _, status, usage = os.wait4(child.pid, 0)
+        seconds = time.perf_counter() - start
+        child.returncode = code = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        err.seek(0)
+        text, errors = out.read(), err.read()
+    if code not in (0, 1):
+        last = (errors or text).strip().splitlines()[-1:] or [f"exit status {code}"]
+        raise RuntimeError(f"{' '.join(command[2:])}: {last[0]}")
+    return seconds, int(usage.ru_maxrss) * 1024, text
+
+
+def time_cosim(size: int):
+    """``gbump cosim bench-torus`` as a whole process: fragment-light cycles per second end to end."""
+    command = _gbump("cosim", "bench-torus", "--size", f"{size}x{size}", "--json", "--stall", "0")
+    first_s, _, out = _child(command)           # builds or finds the engine, caches the model's stream
+    first = json.loads(out)
+    again_s, _, out = _child(command)
+    again = json.loads(out)
+    cycles = again["light_cycles"]
+    return {"light_cycles": cycles, "cycles": again["cycles"], "equal": again["equal"] and first["equal"],
+            "first_s": first_s, "first_model_s": first["seconds"]["render"],
+            "process_s": again_s, "model_s": again["seconds"]["render"], "rtl_s": again["seconds"]["engine"],
+            "model_cached": again["model_cached"],
+            "cycles_per_s": cycles / again_s, "first_cycles_per_s": cycles / first_s,
+            "rtl_cycles_per_s": cycles / again["seconds"]["engine"]}
+
+
+def peak_memory(sizes):
+    """Peak resident bytes and wall seconds of ``gbump render bench-torus`` at each size."""
+    out = {}
+    for size in sizes:
+        seconds, peak, _ = _child(_gbump("render", "bench-torus", "--size", f"{size}x{size}", "--json"))
+        out[str(size)] = {"peak_bytes": peak, "seconds": seconds}
+    return out
+
+
+def measure(size: int, frames: int, peer: Path, memory_sizes, cosim: bool = True) -> dict:
+    before, note = run_peer(peer, size)
+    report = {"size": size, "goals": GOALS, "model": time_model(size, frames), "process": time_process(size)}
+    if cosim:
+        report["cosim"] = time_cosim(size)
+    report["memory"] = peak_memory(memory_sizes)
+    after = run_peer(peer, size)[0] if before is not None else None
+    if before is None:
+        report["peer"] = {"skipped": note}
+        return report
+    runs = [t for t in (before, after) if t is not None]
+    peer_ms = statistics.mean(runs)
+    report["peer"] = {"frame_ms": peer_ms, "runs_ms": runs, "info": note}
+    report["ratio"] = {"frame": report["model"]["frame_ms"] / peer_ms,
+                       "process": report["process"]["process_s"] * 1e3 / peer_ms,
+                       "frame_to_fastest_peer_run": report["model"]["frame_ms"] / min(runs)}
+    return report
+
+
+def _sizes(text):
+    try:
+        sizes = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"sizes must be comma-separated integers, not {text!r}") from None
+    if any(not 1 <= s <= 16384 for s in sizes):
+        raise argparse.ArgumentTypeError(f"sizes must be between 1 and 16384, not {text!r}")
+    return sizes
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--size", type=int, default=1024, help="frame width and height (default 1024)")
     parser.add_argument("--frames", type=int, default=5, help="timed frames of the model (median)")
+    parser.add_argument("--memory", type=_sizes, default=[1024, 4096, 8192], metavar="SIZES",
+                        help="frame sizes whose peak memory is measured (default 1024,4096,8192)")
+    parser.add_argument("--no-cosim", action="store_true", help="leave out the co-simulation")
     parser.add_argument("--peer", type=Path, default=Path(os.environ.get("GBUMP_PEER", default_peer())))
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
-    before, note = run_peer(args.peer, args.size)
-    model = time_model(args.size, args.frames)
-    after = run_peer(args.peer, args.size)[0] if before is not None else None
-    report = {"size": args.size, "model": model, "goal_ratio": GOAL_RATIO}
-    if before is None:
-        report["peer"] = {"skipped": note}
-    else:
-        runs = [t for t in (before, after) if t is not None]
-        peer_ms = statistics.mean(runs)
-        report["peer"] = {"frame_ms": peer_ms, "runs_ms": runs, "info": note}
-        report["ratio"] = model["frame_ms"] / peer_ms
-        report["ratio_to_fastest_peer_run"] = model["frame_ms"] / min(runs)
-    if args.json:
-        print(json.dumps(report, indent=2))
-    else:
-        _print(report)
+    report = measure(args.size, args.frames, args.peer, args.memory, not args.no_cosim)
+    print(json.dumps(report, indent=2) if args.json else "\n".join(table(report)))
     return 0
 
 
-def _print(report):
-    m = report["model"]
-    print(f"bench-torus {report['size']}x{report['size']} fixed: {m['triangles']} triangles "
-          f"({m['triangles_drawn']} drawn), {m['fragments']} fragments")
-    print(f"  model: {m['frame_ms']:.1f} ms/frame (median), assets once {m['assets_s'] * 1e3:.0f} ms")
-    total = sum(m["stages_ms"].values()) or 1.0
-    for name, ms in m["stages_ms"].items():
-        print(f"    {name:>9}: {ms:7.1f} ms  {ms / total:6.1%}")
+def table(report) -> list[str]:
+    """The report as the Markdown table of ``docs/benchmarks.md``."""
+    m, size = report["model"], report["size"]
     peer = report["peer"]
+    ratio = report.get("ratio")
+    lines = [f"bench-torus {size}x{size}: {m['triangles']} triangles ({m['triangles_drawn']} drawn), "
+             f"{m['fragments']} fragments in the stream, {m['shaded']} shaded",
+             "", "| measurement | value | goal |", "| --- | --- | --- |"]
     if "skipped" in peer:
-        print(f"  peer skipped: {peer['skipped']}")
-        return
-    print(f"  llvmpipe peer: {peer['frame_ms']:.1f} ms/frame (runs before and after: "
-          f"{', '.join(f'{t:.1f}' for t in peer['runs_ms'])})")
-    verdict = "within" if report["ratio"] <= report["goal_ratio"] else "outside"
-    print(f"  ratio model/peer: {report['ratio']:.2f}x ({verdict} the {report['goal_ratio']:g}x goal); "
-          f"against the faster peer run {report['ratio_to_fastest_peer_run']:.2f}x")
+        lines.append(f"| llvmpipe | left out: {peer['skipped']} | |")
+    else:
+        lines.append(f"| llvmpipe frame (runs {', '.join(f'{t:.1f}' for t in peer['runs_ms'])} ms) | "
+                     f"{peer['frame_ms']:.1f} ms | |")
+    stages = ", ".join(f"{k} {v:.0f}" for k, v in m["stages_ms"].items())
+    lines.append(f"| model frame (median of runs; {stages} ms) | {m['frame_ms']:.1f} ms"
+                 + (f", **{ratio['frame']:.2f}×** llvmpipe" if ratio else "") + f" | ≤ {GOALS['frame']:g}× |")
+    p = report["process"]
+    lines.append(f"| whole `gbump render` process (median of 3, warm) | {p['process_s'] * 1e3:.0f} ms"
+                 + (f", **{ratio['process']:.2f}×** llvmpipe" if ratio else "") + f" | ≤ {GOALS['process']:g}× |")
+    c = report.get("cosim")
+    if c:
+        lines.append(f"| `gbump cosim` process, model's stream cached ({c['light_cycles']:,} fragment-light cycles; "
+                     f"model {c['model_s']:.2f} s, RTL {c['rtl_s']:.2f} s of {c['process_s']:.2f} s) | "
+                     f"**{c['cycles_per_s'] / 1e6:.2f} M cycles/s** (RTL alone {c['rtl_cycles_per_s'] / 1e6:.2f} M) "
+                     f"| ≥ {GOALS['cosim_cycles_per_s'] / 1e6:g} M |")
+        lines.append(f"| `gbump cosim` process, first run (model {c['first_model_s']:.2f} s of {c['first_s']:.2f} s) | "
+                     f"{c['first_cycles_per_s'] / 1e6:.2f} M cycles/s | |")
+    for n, entry in report["memory"].items():
+        goal = f"< {GOALS['peak_8192_bytes'] / 1e9:g} GB" if n == "8192" else ""
+        lines.append(f"| peak memory, `gbump render` {n}² ({entry['seconds']:.1f} s) | "
+                     f"{entry['peak_bytes'] / 1e9:.2f} GB | {goal} |")
+    return lines
 
 
 if __name__ == "__main__":

@@ -21,6 +21,7 @@ from gbump.model.spec.fragment import fragment_stage_fixed
 from gbump.model.spec.records import FragmentStream
 
 from gbump.testbench.simulation.coverage import measure_coverage
+from gbump.testbench.simulation.model_stream import model_render
 from gbump.testbench.simulation.protocol import EngineResult
 from gbump.testbench.simulation.stalls import StallPattern
 
@@ -62,6 +63,8 @@ class CosimReport:
         ``model`` and ``rtl`` frame buffers (scenes only).
     skip : dict or None
         What the model's render skipped (scenes only; ``gbump.model.skip.frame``).
+    model_cached : bool
+        The model's render came from the cache (``gbump.testbench.simulation.model_stream``).
     """
 
     engine: str
@@ -73,6 +76,7 @@ class CosimReport:
     seconds: dict
     images: dict = field(default_factory=dict)
     skip: dict | None = None
+    model_cached: bool = False
 
     @property
     def equal(self) -> bool:
@@ -96,6 +100,7 @@ class CosimReport:
             "cycles_per_fragment": cycles / self.fragments if self.fragments else 0.0,
             "light_cycles": self.light_cycles,
             "seconds": self.seconds,
+            "model_cached": self.model_cached,
             "counters": self.result.counters,
             "coverage": self.coverage,
             **({"skip": self.skip} if self.skip is not None else {}),
@@ -124,9 +129,12 @@ def _mismatch(stream, i, expected, got) -> dict:
             "got": [int(v) for v in got]}
 
 
-def _run(engine, stream, stalls):
-    stats: dict = {}
-    expected = fragment_stage_fixed(stream, stats)
+def _run(engine, stream, stalls, expected=None, stats=None):
+    """Colours the model expects, the engine's result and the coverage. ``expected`` and
+    ``stats``: the model's colours and event counts of ``stream``, if at hand."""
+    if expected is None:
+        stats = {}
+        expected = fragment_stage_fixed(stream, stats)
     result = engine.run(stream, stalls=stalls or StallPattern())
     return expected, result, measure_coverage(stream, stats, result)
 
@@ -148,13 +156,12 @@ def cosim_scene(scene, cfg: EngineConfig, size, engine, stalls: StallPattern | N
     then spends no cycle on them) and takes its shortcuts; ``skip`` in the
     report says what was skipped.
     """
-    from gbump.model.pipeline.render import render_scene
-
     start = time.perf_counter()
-    render = render_scene(scene, cfg, "fixed", size, skip=skip)
+    render, cached = model_render(scene, cfg, size, skip)
     render_seconds = time.perf_counter() - start
     stream = render.stream
-    _, result, coverage = _run(engine, stream, stalls)
+    # The render's colours and event counts are those of the fragment stage on this very stream.
+    _, result, coverage = _run(engine, stream, stalls, render.colors, render.stats["stage"])
     rtl_image = render.recompose(result.colors)
     differs = np.any(rtl_image != render.image, axis=2)
     ys, xs = np.nonzero(differs)
@@ -170,7 +177,7 @@ def cosim_scene(scene, cfg: EngineConfig, size, engine, stalls: StallPattern | N
     return CosimReport(engine.name, len(stream.fragments), int(len(xs)), shown, result, coverage,
                        {"render": render_seconds, "engine": result.seconds, "build": result.build_seconds},
                        {"model": render.image, "rtl": rtl_image, "color_max": render.color_max},
-                       render.stats.get("skip"))
+                       render.stats.get("skip"), cached)
 
 
 def _last_writers(pix):

@@ -5,7 +5,10 @@ under ``$GBUMP_CACHE/verilator`` (default ``~/.cache/gbump/verilator``). The
 harness hash covers the harness source, the generated Verilog, ``ports.json``
 and the build flags, so an RTL change rebuilds while a second run of the same
 design does not. Builds of one directory are serialized by a file lock, so
-parallel test workers share a build instead of racing.
+parallel test workers share a build instead of racing. An index beside them
+records each build under the digest of what generates its Verilog (the
+configuration, the RTL generator's code, Amaranth's and Verilator's
+versions), so that a cached build is found without generating the Verilog.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from gbump.model import cache
 from gbump.model.config import EngineConfig
 
 from gbump.testbench.simulation.ports import PortMap
@@ -54,8 +58,35 @@ class Build:
 
 
 def cache_root() -> Path:
-    base = os.environ.get("GBUMP_CACHE")
-    return (Path(base) if base else Path.home() / ".cache" / "gbump") / "verilator"
+    return cache.cache_dir("verilator")
+
+
+def _source_key(cfg: EngineConfig) -> str:
+    """What the generated Verilog is made from: the configuration and the generator's code.
+
+    A build found under this key needs no Verilog generated (an Amaranth
+    elaboration of a second or more) to be recognised.
+    """
+    import gbump.hdl
+    import gbump.model.spec
+
+    files = sorted(Path(gbump.hdl.__file__).parent.glob("*.py")) + sorted(
+        Path(gbump.model.spec.__file__).parent.glob("*.py")) + [Path(cache.__file__).with_name("config.py")]
+    return cache.digest(cfg.digest(), *(f.read_bytes() for f in files), HARNESS.read_bytes(), FLAGS, CFLAGS,
+                        importlib.metadata.version("amaranth"), verilator_version())
+
+
+def _indexed(cfg: EngineConfig, key: str) -> Build | None:
+    """The cached build recorded under the source ``key``, if it is still there."""
+    try:
+        directory = cache_root() / (cache_root() / "index" / key).read_text().strip()
+        record = json.loads((directory / "build.json").read_text())
+        ports = PortMap.from_json(json.loads((directory / "ports.json").read_text()), cfg)
+    except (OSError, ValueError):
+        return None
+    if not (directory / LIBRARY).exists():
+        return None
+    return Build(directory, directory / LIBRARY, ports, record["seconds"], True)
 
 
 def verilator_version() -> str:
@@ -104,6 +135,21 @@ def build(cfg: EngineConfig, generate=_generate, log=None) -> Build:
     ``generate(cfg, directory)`` writes the Verilog and ``ports.json``; ``log``
     (a text stream, default stderr) hears one line when a build starts.
     """
+    key = _source_key(cfg) if generate is _generate else None
+    found = _indexed(cfg, key) if key else None
+    if found is not None:
+        return found
+    made = _build(cfg, generate, log)
+    if key:
+        index = cache_root() / "index"
+        index.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile("w", dir=index, delete=False) as f:
+            f.write(made.directory.name)
+        os.replace(f.name, index / key)
+    return made
+
+
+def _build(cfg: EngineConfig, generate, log) -> Build:
     with tempfile.TemporaryDirectory(prefix="gbump-verilog-") as tmp:
         tmp = Path(tmp)
         generate(cfg, tmp)

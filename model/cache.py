@@ -1,0 +1,97 @@
+"""The on-disk cache: arrays stored by the digest of what they were made from, bounded in size.
+
+Everything lives under one root, ``$GBUMP_CACHE`` or ``~/.cache/gbump``, one
+folder per kind (``assets``, ``streams``, ``verilator``, ``gates``). An entry
+is an uncompressed ``.npz`` named by its key, written atomically; a read
+touches it, and a write that takes a kind past its limit removes the least
+recently used entries. A damaged or unreadable entry counts as missing: the
+cache can only save work, never change a result.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from gbump.model.errors import GbumpError
+from gbump.model.files import atomic_path
+
+__all__ = ["cache_root", "cache_dir", "digest", "DiskCache"]
+
+
+def cache_root() -> Path:
+    """``$GBUMP_CACHE``, or ``~/.cache/gbump``."""
+    base = os.environ.get("GBUMP_CACHE")
+    return Path(base) if base else Path.home() / ".cache" / "gbump"
+
+
+def cache_dir(kind: str) -> Path:
+    return cache_root() / kind
+
+
+def digest(*parts) -> str:
+    """A key from arrays, bytes and anything with a stable ``repr`` (shapes and dtypes included)."""
+    h = hashlib.sha256()
+    for part in parts:
+        if isinstance(part, np.ndarray):
+            h.update(repr((part.dtype.str, part.shape)).encode())
+            h.update(np.ascontiguousarray(part).data)
+        elif isinstance(part, bytes):
+            h.update(part)
+        else:
+            h.update(repr(part).encode())
+        h.update(b"\0")
+    return h.hexdigest()
+
+
+class DiskCache:
+    """One kind's entries: ``load(key)`` gives a dict of arrays or None, ``store(key, arrays)``."""
+
+    def __init__(self, kind: str, limit_bytes: int):
+        self.kind, self.limit = kind, limit_bytes
+
+    @property
+    def folder(self) -> Path:
+        return cache_dir(self.kind)
+
+    def _path(self, key: str) -> Path:
+        return self.folder / f"{key}.npz"
+
+    def load(self, key: str) -> dict | None:
+        path = self._path(key)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                arrays = {name: data[name] for name in data.files}
+            os.utime(path)
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile):
+            return None
+        return arrays
+
+    def store(self, key: str, arrays: dict) -> None:
+        """Write the entry; a cache that cannot be written is left alone (the work is only redone)."""
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True)
+            with atomic_path(self._path(key)) as tmp:
+                np.savez(tmp, **arrays)
+            self._prune()
+        except (OSError, GbumpError):   # a full or read-only disk must not fail a render
+            return
+
+    def _prune(self) -> None:
+        entries = []
+        for path in self.folder.glob("*.npz"):
+            try:
+                stat = path.stat()
+            except OSError:
+                continue
+            entries.append((stat.st_mtime, stat.st_size, path))
+        total = sum(size for _, size, _ in entries)
+        for _, size, path in sorted(entries):
+            if total <= self.limit:
+                break
+            path.unlink(missing_ok=True)
+            total -= size

@@ -1,0 +1,37 @@
+"""Co-simulation's model render from the cache: the very stream, colours and image of a fresh render."""
+
+import dataclasses
+
+import numpy as np
+
+from gbump.model.config import EngineConfig
+from gbump.model.pipeline.render import render_scene
+from gbump.model.scene.description import load_scene
+from gbump.testbench.simulation.model_stream import model_render, scene_key
+
+
+def test_a_second_render_comes_from_the_cache_unchanged(tmp_path, monkeypatch):
+    monkeypatch.setenv("GBUMP_CACHE", str(tmp_path))
+    scene, cfg, size = load_scene("teapot-mexican-hat"), EngineConfig(), (40, 30)
+    first, cached = model_render(scene, cfg, size, True)
+    assert not cached
+    again, cached = model_render(scene, cfg, size, True)
+    assert cached
+    fresh = render_scene(scene, cfg, "fixed", size, skip=True)
+    for got in (first, again):
+        assert np.array_equal(got.stream.fragments, fresh.stream.fragments)
+        assert np.array_equal(got.stream.triangles, fresh.stream.triangles)
+        assert np.array_equal(got.stream.power_tables, fresh.stream.power_tables)
+        assert np.array_equal(got.stream.palette, fresh.stream.palette)
+        assert np.array_equal(got.image, fresh.image) and np.array_equal(got.colors, fresh.colors)
+        assert got.stats["stage"] == fresh.stats["stage"] and got.stats["skip"] == fresh.stats["skip"]
+        assert np.array_equal(got.recompose(got.colors), fresh.image)
+    assert not model_render(scene, cfg, size, False)[1]   # skipping off is another entry
+
+
+def test_the_key_sees_every_part_of_the_scene():
+    scene = load_scene("torus-spheres")
+    light = dataclasses.replace(scene.lights[0], color=(0.9, 0.9, 0.8))
+    moved = dataclasses.replace(scene, lights=(light, *scene.lights[1:]))
+    assert scene_key(scene) == scene_key(load_scene("torus-spheres"))
+    assert scene_key(moved) != scene_key(scene)
