@@ -7,16 +7,23 @@ import contextlib
 import sys
 
 from gbump.model.config import EngineConfig
+from gbump.model.presets import PRESETS, preset_config
 
-__all__ = ["add_config_option", "config_from_args", "add_jobs_option", "apply_jobs", "positive_int",
-           "progress_display", "parse_size"]
+__all__ = ["add_config_option", "config_from_args", "add_jobs_option", "apply_jobs", "add_executor_options",
+           "positive_int", "progress_display", "parse_size"]
 
 
 def add_config_option(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--config", metavar="FILE", help="engine configuration (TOML); default: the built-in one")
+    """``--config FILE`` or ``--preset NAME`` (one of them): the engine configuration."""
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--config", metavar="FILE", help="engine configuration (TOML); default: the built-in one")
+    group.add_argument("--preset", metavar="NAME", choices=list(PRESETS),
+                       help=f"a named configuration instead of --config: {', '.join(PRESETS)} (docs/explore.md)")
 
 
 def config_from_args(args) -> EngineConfig:
+    if getattr(args, "preset", None):
+        return preset_config(args.preset)
     return EngineConfig.load(args.config) if getattr(args, "config", None) else EngineConfig()
 
 
@@ -40,6 +47,14 @@ def apply_jobs(args) -> None:
     """Size the model's thread pool from ``--jobs`` (before anything uses it)."""
     from gbump.model.pipeline import workers
     workers.set_jobs(getattr(args, "jobs", None))
+
+
+def add_executor_options(parser: argparse.ArgumentParser, jobs_help: str) -> None:
+    """``--jobs N`` local processes, or ``--scheduler ADDRESS`` of a Dask cluster (docs/explore.md)."""
+    parser.add_argument("--jobs", type=positive_int, default=2, metavar="N", help=jobs_help)
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help="run on the Dask cluster of this scheduler (tcp://HOST:PORT) instead of --jobs "
+                             "local processes; needs the 'cluster' extra (docs/explore.md)")
 
 
 def parse_size(text: str) -> tuple[int, int]:

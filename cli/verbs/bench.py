@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from gbump.common import parse_size, positive_int
+from gbump.common import add_executor_options, parse_size, positive_int
 
 NAME = "bench"
 HELP = ("benchmark a sweep of configurations on the built-in scenes: error against float and ideal, "
@@ -44,7 +44,7 @@ def add_arguments(parser):
     parser.add_argument("--no-peer", action="store_true", help="leave out the llvmpipe comparison")
     parser.add_argument("--no-gates", action="store_true", help="leave out the gate counts")
     parser.add_argument("--no-rtl", action="store_true", help="leave out the Verilator co-simulation")
-    parser.add_argument("--jobs", type=positive_int, default=2, metavar="N", help="parallel Yosys processes (default 2)")
+    add_executor_options(parser, "parallel Yosys processes for the gate counts (default 2)")
     parser.add_argument("--json", action="store_true", help="print the whole report as JSON")
 
 
@@ -68,8 +68,8 @@ def run(args) -> int:
         out=Path(args.out), sweep=label, repeat=args.repeat or (1 if args.quick else 3),
         clock_mhz=args.clock_mhz, rtl=not args.no_rtl, gates=not args.no_gates, peer=not args.no_peer,
         peer_size=args.peer_size or (512 if args.quick else 1024), peer_frames=2 if args.quick else 5,
-        fast_path_repeat=3 if args.quick else 5, jobs=args.jobs, command=_command(args),
-        progress=_progress if sys.stderr.isatty() else None)
+        fast_path_repeat=3 if args.quick else 5, jobs=args.jobs, scheduler=args.scheduler,
+        command=_command(args), progress=_progress if sys.stderr.isatty() else None)
     report = run_bench(options)
     if args.json:
         print(json.dumps(jsonable(report), indent=1))

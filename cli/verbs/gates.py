@@ -10,7 +10,7 @@ from gbump.testbench.gates.estimate import FLOWS, PAPER_RANGE, SynthesisError, c
 from gbump.testbench.gates.sweep import load_sweep, run_sweep
 from gbump.testbench.gates.tables import write_outputs
 
-from gbump.common import add_config_option, config_from_args, positive_int
+from gbump.common import add_config_option, add_executor_options, config_from_args
 
 NAME = "gates"
 HELP = "synthesize the fragment pipeline with Yosys and report gate equivalents, RAM bits and iCE40 cells"
@@ -25,8 +25,7 @@ def add_arguments(parser):
                         help="sweep TOML file, or a built-in sweep: 'paper' or 'accuracy' (see docs/gates.md)")
     parser.add_argument("--out", metavar="DIR", default="out/gates",
                         help="directory for the sweep's CSV, markdown table and plot (default out/gates)")
-    parser.add_argument("--jobs", type=positive_int, default=2, metavar="N",
-                        help="parallel Yosys processes (default 2)")
+    add_executor_options(parser, "parallel Yosys processes (default 2)")
     parser.add_argument("--no-cache", action="store_true",
                         help=f"synthesize again even if a report is cached, and replace it (cache: {cache_dir()})")
 
@@ -53,7 +52,8 @@ def _sweep(args, cfg):
     spec = load_sweep(args.sweep)
     configs = spec.configs(cfg)
     with task(f"sweep {spec.name} ({len(configs)} configurations)", len(configs)) as bar:
-        reports = run_sweep(configs, jobs=args.jobs, use_cache=not args.no_cache, progress=bar.advance)
+        reports = run_sweep(configs, jobs=args.jobs, scheduler=args.scheduler, use_cache=not args.no_cache,
+                            progress=bar.advance)
     paths = write_outputs(spec, configs, reports, args.out, base=cfg)
     if args.json:
         print(json.dumps({"sweep": spec.name, "files": {k: str(v) for k, v in paths.items()},

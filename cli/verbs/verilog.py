@@ -42,7 +42,7 @@ def run(args) -> int:
             paths.append(Path(args.out) / "engine.toml")
             cfg.save(paths[-1])
     except ConfigError as e:
-        where = args.config or "the built-in configuration"
+        where = args.config or (f"preset {args.preset!r}" if args.preset else "the built-in configuration")
         raise ConfigError(f"{where}: {e}") from None
     except OSError as e:
         raise GbumpError(f"{args.out}: cannot write the Verilog: {e.strerror}") from None

@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 import statistics
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,6 +24,7 @@ from gbump.model.pipeline.prepare import prepare_scene
 from gbump.model.pipeline.render import render_scene
 from gbump.model.scene.description import load_scene
 
+from gbump.testbench.executor import Executor
 from gbump.testbench.bench.measure import measure_fast_paths, measure_point
 from gbump.testbench.bench.points import check_fits
 from gbump.testbench.bench.report import FRONTS, markdown, pareto_front, plot_fronts, summarize, write_csv
@@ -54,6 +54,7 @@ class BenchOptions:
     peer_frames: int = 3
     fast_path_repeat: int = 5
     jobs: int = 2
+    scheduler: str | None = None
     command: str = ""
     progress: object = None
 
@@ -63,15 +64,17 @@ def _say(options, text):
         options.progress(text)
 
 
-def _gate_counts(options) -> dict:
+def _flat_gates(cfg) -> dict:
     from gbump.testbench.gates.estimate import gate_report
 
-    def one(point):
-        report = gate_report(point.cfg, flows=("flat",), jobs=1)
-        return point.name, {"ge": report.total.ge, "ram_bits": report.total.ram_bits}
+    report = gate_report(cfg, flows=("flat",), jobs=1)
+    return {"ge": report.total.ge, "ram_bits": report.total.ram_bits}
 
-    with ThreadPoolExecutor(max_workers=max(options.jobs, 1)) as pool:
-        return dict(pool.map(one, options.points))
+
+def _gate_counts(options) -> dict:
+    with Executor(options.jobs, options.scheduler) as executor:
+        counts = executor.map(_flat_gates, [point.cfg for point in options.points])
+    return {point.name: count for point, count in zip(options.points, counts)}
 
 
 def _engines(options) -> dict:

@@ -20,13 +20,13 @@ from __future__ import annotations
 
 import itertools
 import tomllib
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
 from gbump.model.config import EngineConfig
 from gbump.model.errors import ConfigError
 
+from gbump.testbench.executor import Executor
 from gbump.testbench.gates.estimate import gate_report
 
 __all__ = ["SweepSpec", "PAPER_SWEEP", "ACCURACY_SWEEP", "BUILT_IN", "load_sweep", "parse_sweep", "run_sweep"]
@@ -147,24 +147,18 @@ def _build(cfg, changes, source, section):
         raise ConfigError(f"{source}: {section} {where}: {e}") from None
 
 
-def _report(cfg, use_cache):
+def _report(job):
+    cfg, use_cache = job
     return gate_report(cfg, jobs=1, use_cache=use_cache)
 
 
-def run_sweep(configs, *, jobs: int = 2, use_cache: bool = True, progress=None) -> list:
-    """Gate reports of ``configs`` (in their order), ``jobs`` configurations at a time.
+def run_sweep(configs, *, jobs: int = 2, scheduler: str | None = None, use_cache: bool = True,
+              progress=None) -> list:
+    """Gate reports of ``configs`` (in their order), ``jobs`` local processes at a time or on the
+    Dask cluster at ``scheduler`` (:class:`gbump.testbench.executor.Executor`).
 
     The first failure stops the sweep: configurations not yet started are dropped.
     """
-    reports = [None] * len(configs)
-    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
-        futures = {pool.submit(_report, cfg, use_cache): i for i, cfg in enumerate(configs)}
-        try:
-            for future in as_completed(futures):
-                reports[futures[future]] = future.result()
-                if progress is not None:
-                    progress()
-        except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-    return reports
+    with Executor(jobs, scheduler) as executor:
+        return executor.map(_report, [(cfg, use_cache) for cfg in configs],
+                            progress=None if progress is None else lambda _i: progress())

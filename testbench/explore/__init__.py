@@ -1,0 +1,1 @@
+"""Design-space exploration: gates against error, searched and cached per point."""
