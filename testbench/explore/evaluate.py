@@ -4,7 +4,8 @@
 the flat synthesis flow (GE, flip-flops, RAM bits; cached by the gate
 counter on the worker), the bump map's storage per texel, the derived error
 bound at :data:`SHININESS`, and per scene the fixed rendering against float
-and ideal over the covered pixels, and the light loop's cycles.
+and ideal (of the engine with both units) over the covered pixels, and the
+light loop's cycles.
 :func:`cached_point` and :func:`store_point` keep each result under
 ``$GBUMP_CACHE/explore/``, keyed by the configuration's digest, the scenes,
 the frame size and :func:`tool_version`, on the machine that runs
@@ -78,11 +79,15 @@ def evaluate_point(job) -> dict:
            "light_slots": cfg.n_lights, **bound_figures(cfg)}
     errors = {"float": [], "ideal": []}
     cycles = fragments = 0
+    # An engine without a unit is measured against the scene as asked for, with both.
+    full = cfg.replace(diffuse_unit=True, specular_unit=True)
     for name in scenes:
-        frame = build_frame(prepare_scene(load_scene(name), cfg), size=size)
+        scene = load_scene(name)
+        frame = build_frame(prepare_scene(scene, cfg), size=size)
+        reference = frame if full == cfg else build_frame(prepare_scene(scene, full), size=size)
         fixed = render_frame(frame, "fixed", skip=True)
         for mode in errors:
-            e = covered_errors(fixed, render_frame(frame, mode))
+            e = covered_errors(fixed, render_frame(reference, mode))
             errors[mode].append(e)
             row[f"{name}_max_{mode}"] = float(e.max()) if e.size else 0.0
         cycles += light_cycles(fixed.stream)
