@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gbump.model.cache import cache_dir
 from gbump.model.config import EngineConfig
 from gbump.model.files import write_json
 from gbump.model.image_io import to_float
@@ -126,8 +127,7 @@ def _scene_id(name):
 
 
 def _cache_dir() -> Path:
-    from gbump.testbench.gates.estimate import cache_dir
-    return cache_dir().parent / "explore"
+    return cache_dir("explore")
 
 
 def cached_point(key: str) -> dict | None:
