@@ -15,7 +15,7 @@ from gbump.model.progress import showing
 from gbump.common import progress_display
 
 # Each verb is a module of gbump.verbs with NAME, HELP, add_arguments(parser) and run(args).
-VERBS = ["config", "gates", "verilog", "cosim", "render", "figures", "compare", "bench", "explore"]
+VERBS = ["config", "gates", "verilog", "cosim", "vectors", "render", "figures", "compare", "bench", "explore"]
 
 # The exit code of a command whose reader closed the pipe, as a shell reports one killed by SIGPIPE.
 BROKEN_PIPE = 141

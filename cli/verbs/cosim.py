@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from gbump.common import add_config_option, config_from_args, parse_size
+from gbump.testbench.simulation.cosim import ENGINES
 
 NAME = "cosim"
 HELP = "co-verify: the model's frame and the RTL's frame of a scene must be equal, pixel for pixel"
@@ -15,8 +16,9 @@ HELP = "co-verify: the model's frame and the RTL's frame of a scene must be equa
 
 def add_arguments(parser):
     parser.add_argument("scene", metavar="SCENE", help="a built-in scene name or a scene file (TOML)")
-    parser.add_argument("--engine", choices=("verilator", "pysim"), default="verilator",
-                        help="simulation engine (default verilator; pysim is slow: use small sizes)")
+    parser.add_argument("--engine", choices=ENGINES, default="verilator",
+                        help="simulation engine (default verilator; pysim, and the cocotb kit's icarus and "
+                             "cocotb-verilator, are slow: use small sizes)")
     parser.add_argument("--size", type=parse_size, default=(320, 240), metavar="WxH",
                         help="frame size (default 320x240)")
     add_config_option(parser)

@@ -27,7 +27,7 @@ from gbump.testbench.simulation.stalls import StallPattern
 
 __all__ = ["ENGINES", "make_engine", "CosimReport", "cosim_stream", "cosim_scene", "MISMATCHES_SHOWN"]
 
-ENGINES = ("verilator", "pysim")
+ENGINES = ("verilator", "pysim", "icarus", "cocotb-verilator")
 MISMATCHES_SHOWN = 10
 
 
@@ -39,6 +39,9 @@ def make_engine(name: str, cfg: EngineConfig):
     if name == "pysim":
         from gbump.testbench.simulation.pysim import PysimEngine
         return PysimEngine(cfg)
+    if name in ("icarus", "cocotb-verilator"):
+        from gbump.testbench.cocotb.engine import CocotbEngine
+        return CocotbEngine(cfg, name)
     raise ValueError(f"engine must be one of {', '.join(ENGINES)}, not {name!r}")
 
 

@@ -33,7 +33,7 @@ from gbump.model.errors import GbumpError
 from gbump.model.spec.records import FragmentStream
 
 from gbump.testbench.simulation.protocol import EngineError
-from gbump.testbench.simulation.pysim import Bench, _colors_from, prepare
+from gbump.testbench.simulation.pysim import Bench, _colors_from, _Payloads, prepare
 
 __all__ = ["ReferenceRun", "reference_run"]
 
@@ -65,10 +65,6 @@ class ReferenceRun:
     cycles: int
 
 
-def _ints(words) -> list[int]:
-    return [int.from_bytes(row.tobytes(), "little") for row in np.ascontiguousarray(words, dtype="<u4")]
-
-
 def reference_run(stream: FragmentStream, seed: int = 0, stall: float = 0.3,
                   deadline: int = 200_000) -> ReferenceRun:
     """Run ``stream`` on ``FragmentPipeline(stream.cfg)`` in Amaranth's simulator with the reference driver.
@@ -82,9 +78,8 @@ def reference_run(stream: FragmentStream, seed: int = 0, stall: float = 0.3,
         raise GbumpError(f"reference driver: stall probability must be in [0, 1), not {stall}")
     cfg = stream.cfg
     plan, packed = prepare(stream)
-    frags, states = _ints(packed.frag), _ints(packed.state)
-    power = [_ints(table) for table in packed.power]
-    palette = [_ints(p) for p in packed.palette]
+    payloads = _Payloads(packed, plan)
+    frags, states, power, palette = payloads.frag, payloads.state, payloads.power, payloads.palette
     loads = {int(at): (int(p), int(q)) for at, p, q in zip(plan.load_at, plan.load_power, plan.load_palette)}
     first = plan.first.astype(bool)
     rng = np.random.default_rng(seed)
