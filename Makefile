@@ -34,6 +34,12 @@ test: $(STAMP)
 	$(BIN)/gbump verilog -o build/warm-up > /dev/null
 	$(BIN)/python -m pytest -n 2 --dist loadgroup -q
 
+# The long checks of the exported vectors and the cocotb kit (minutes): the 64x64
+# teapot's tb.v with 30 % stalls in Icarus and Verilator --binary, the default
+# frame of torus-spheres through cocotb on Icarus, and the kit on Verilator.
+verify: $(STAMP)
+	GBUMP_VERIFY=1 $(BIN)/python -m pytest -q tests/test_verify_exports.py tests/test_cocotb_kit.py
+
 bench: $(STAMP)
 	$(BIN)/python -m gbump.testbench.bench.fragment_stage
 	$(BIN)/python -m gbump.testbench.bench.cosim

@@ -32,6 +32,7 @@ import numpy as np
 
 from gbump.hdl.verilog import MODULE_NAME, generate_verilog, port_description
 from gbump.model.errors import GbumpError
+from gbump.model.files import output_folder, write_bytes
 from gbump.model.spec.fragment import fragment_stage_fixed
 from gbump.model.spec.records import FragmentStream
 
@@ -65,20 +66,6 @@ grep -q '^PASS' verilator.log
 """
 
 
-def write_bytes(path: Path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` through a temporary file in its folder and a rename."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except OSError as e:
-        Path(tmp).unlink(missing_ok=True)
-        raise GbumpError(f"{path}: cannot write: {e.strerror}") from None
-    return path
-
-
 def _verilog(cfg) -> dict:
     with tempfile.TemporaryDirectory(prefix="gbump-vectors-") as tmp:
         return {p.name: p.read_bytes() for p in generate_verilog(cfg, tmp)}
@@ -103,11 +90,7 @@ def export_vectors(stream: FragmentStream, out, stalls: StallPattern, source: st
     cfg = stream.cfg
     if len(stream.fragments) == 0:
         raise GbumpError(f"{source}: the stream has no fragments, so there is nothing to verify")
-    out = Path(out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise GbumpError(f"{out}: cannot create the output folder: {e.strerror}") from None
+    out = output_folder(out)
     plan, packed = prepare(stream)
     ports = {p["name"]: p for p in port_description(cfg)["ports"]}
     color_fields = {f.name: f for f in packed.color_fields}
