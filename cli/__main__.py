@@ -21,12 +21,19 @@ VERBS = ["config", "gates", "verilog", "cosim", "vectors", "render", "figures", 
 BROKEN_PIPE = 141
 
 
+class _Parser(argparse.ArgumentParser):
+    """Usage mistakes as one line, like every other error; ``--help`` shows the usage."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
 def build_parser(verbs=VERBS) -> argparse.ArgumentParser:
     """The parser of ``verbs`` (default: all of them)."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="gbump",
         description="Gouraud bump-mapping engine: golden model, RTL generator and co-verification.")
-    sub = parser.add_subparsers(dest="verb", required=True, metavar="VERB")
+    sub = parser.add_subparsers(dest="verb", required=True, metavar="VERB", parser_class=_Parser)
     for verb in verbs:
         module = importlib.import_module(f"gbump.verbs.{verb.replace('-', '_')}")
         p = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)

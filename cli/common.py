@@ -7,6 +7,8 @@ import contextlib
 import sys
 
 from gbump.model.config import EngineConfig
+from gbump.model.errors import GbumpError
+from gbump.model.limits import check_frame
 from gbump.model.presets import PRESETS, preset_config
 
 __all__ = ["add_config_option", "config_from_args", "add_jobs_option", "apply_jobs", "add_executor_options",
@@ -63,8 +65,10 @@ def parse_size(text: str) -> tuple[int, int]:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"size must be WxH, like 640x480, not {text!r}") from None
-    if not (1 <= w <= 16384 and 1 <= h <= 16384):
-        raise argparse.ArgumentTypeError(f"size must be between 1x1 and 16384x16384, not {text!r}")
+    try:
+        check_frame(w, h)
+    except GbumpError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
     return w, h
 
 

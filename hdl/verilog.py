@@ -5,11 +5,13 @@ from __future__ import annotations
 from dataclasses import asdict
 from pathlib import Path
 
+from amaranth._toolchain.yosys import YosysError
 from amaranth.back import verilog
 from amaranth.hdl import Shape
 from amaranth.lib import data, wiring
 
 from gbump.hdl.layouts import leaf_fields
+from gbump.model.errors import ToolError, limit_reached
 from gbump.model.files import output_folder, write_json, write_text
 from gbump.hdl.rtl_config import rtl_config
 from gbump.hdl.top import FragmentPipeline, fragment_latency, pipeline_signature
@@ -28,9 +30,20 @@ def generate_verilog(cfg, out_dir) -> list[Path]:
     rtl_config(cfg, "FragmentPipeline")  # before the component exists: a refused one would warn unused
     top = FragmentPipeline(cfg)
     # No source locations: the output depends on the configuration only, not on the checkout.
-    text = verilog.convert(top, name=MODULE_NAME, emit_src=False, strip_internal_attrs=True)
+    text = _convert(top)
     out = output_folder(out_dir)
     return [write_text(out / f"{MODULE_NAME}.v", text), write_json(out / "ports.json", port_description(cfg))]
+
+
+def _convert(top) -> str:
+    try:
+        return verilog.convert(top, name=MODULE_NAME, emit_src=False, strip_internal_attrs=True)
+    except YosysError as e:
+        # Amaranth's Yosys is WebAssembly under wasmtime, which reports a resource limit
+        # (memory, file size) as a Python traceback of its own: the cause is in its text.
+        text = str(e)
+        why = limit_reached(text) or ([line for line in text.splitlines() if line.strip()] or ["failed"])[-1].strip()
+        raise ToolError(f"Yosys (Amaranth's WebAssembly build) could not convert the design: {why}") from None
 
 
 def port_description(cfg) -> dict:

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from gbump.model.errors import ConfigError
-from gbump.model.files import write_text
+from gbump.model.files import input_file, write_text
 
 __all__ = ["EngineConfig", "NORMAL_SOURCES", "PIPELINE_ORDERS", "VECTOR_MODES"]
 
@@ -193,7 +193,11 @@ class EngineConfig:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:
             raise ConfigError(f"{source}: not valid TOML: {e}") from None
-        if set(data) == {"engine"} and isinstance(data["engine"], dict):
+        if isinstance(data.get("engine"), dict):
+            extra = [key for key in data if key != "engine"]
+            if extra:
+                raise ConfigError(f"{source}: unknown key '{extra[0]}' beside the [engine] table "
+                                  "(a configuration file holds [engine] alone, or its keys at the top)")
             data = data["engine"]
         known = {f.name: f for f in dataclasses.fields(cls)}
         for key, value in data.items():
@@ -210,7 +214,7 @@ class EngineConfig:
 
     @classmethod
     def load(cls, path) -> "EngineConfig":
-        path = Path(path)
+        path = input_file(path, "configuration file")
         try:
             text = path.read_text()
         except OSError as e:

@@ -15,3 +15,17 @@ class ConfigError(GbumpError):
 
 class SceneError(GbumpError):
     """A scene file, mesh, image or built-in scene name that cannot be used."""
+
+
+class ToolError(GbumpError):
+    """An external tool (Yosys, Verilator, SymbiYosys) failed or could not run; the message names it."""
+
+
+def limit_reached(text: str) -> str | None:
+    """The resource limit that a tool's failure ``text`` shows it ran into, in the user's terms, or None."""
+    if any(s in text for s in ("Cannot allocate memory", "mmap failed", "MemoryError", "out of memory",
+                               "std::bad_alloc", "virtual memory exhausted")):
+        return "it ran out of memory (is a memory limit set, ulimit -v?)"
+    if "File too large" in text:
+        return "the file-size limit was reached (ulimit -f)"
+    return None

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from gbump.model.errors import GbumpError
 
-__all__ = ["output_file", "output_folder", "atomic_path", "quiet_stderr", "short_write", "write_bytes", "write_text", "write_json", "write_csv",
+__all__ = ["output_file", "output_folder", "atomic_path", "quiet_stderr", "short_write", "input_file", "write_bytes", "write_text", "write_json", "write_csv",
            "save_figure", "reason"]
 
 # mkstemp makes 0600 files; an output gets the mode an ordinary open() would give it.
@@ -38,6 +38,16 @@ def reason(e: OSError) -> str:
     if e.errno == errno.ENOSPC:
         return "no space left on the device"
     return e.strerror or str(e)
+
+
+def input_file(path, what: str) -> Path:
+    """``path`` as an existing file to read, ``what`` naming its kind ("scene file", "image")."""
+    path = Path(path)
+    if path.is_dir():
+        raise GbumpError(f"{path}: is a folder, not a {what}")
+    if not path.exists():
+        raise GbumpError(f"{path}: no such {what}")
+    return path
 
 
 def short_write(tmp: Path) -> str:

@@ -15,31 +15,55 @@ import numpy as np
 import OpenImageIO as oiio
 
 from gbump.model.errors import GbumpError, SceneError
-from gbump.model.files import atomic_path, output_file, quiet_stderr, short_write
+from gbump.model.files import atomic_path, input_file, output_file, quiet_stderr, short_write
+from gbump.model.limits import check_image
 
 __all__ = ["read_image", "write_image", "check_image_output", "to_float"]
 
 _FLOAT_FORMATS = {".exr", ".hdr", ".pfm"}
 
 
-def read_image(path, where: str | None = None) -> np.ndarray:
-    """The image at ``path`` as float64 (rows, cols, channels) in the file's own range."""
+def read_image(path, where: str | None = None, size: tuple | None = None) -> np.ndarray:
+    """The image at ``path`` as float64 (rows, cols, channels) in the file's own range.
+
+    With ``size`` (cols, rows) the image is resampled to that size with a
+    triangle filter, whose weights are never negative: no value leaves the
+    range of its neighbours.
+    """
     label = where or str(path)
-    inp = oiio.ImageInput.open(str(path))
+    input_file(path, "image")
+    with quiet_stderr():
+        inp = oiio.ImageInput.open(str(path))
     if inp is None:
-        raise SceneError(f"{label}: cannot read image '{path}': {oiio.geterror() or 'unknown format'}")
+        raise SceneError(f"{label}: cannot read image '{path}': {_one_line(oiio.geterror()) or 'unknown format'}")
     try:
-        pixels = inp.read_image(format="float")
+        spec = inp.spec()
+        check_image(spec.width, spec.height, spec.nchannels, label)
+        if size is not None:
+            check_image(*size, spec.nchannels, label)
+        with quiet_stderr():
+            pixels = inp.read_image(format="float")
     finally:
         inp.close()
     if pixels is None:
-        raise SceneError(f"{label}: cannot read the pixels of image '{path}': {oiio.geterror()}")
+        raise SceneError(f"{label}: cannot read the pixels of image '{path}': {_one_line(oiio.geterror())}")
+    if size is not None and tuple(size) != (spec.width, spec.height):
+        pixels = _resample(np.asarray(pixels, dtype=np.float32).reshape(spec.height, spec.width, -1), size)
     pixels = np.asarray(pixels, dtype=np.float64)
     if pixels.ndim == 2:
         pixels = pixels[:, :, None]
     if not np.all(np.isfinite(pixels)):
         raise SceneError(f"{label}: image '{path}' holds NaN or infinite values")
     return pixels
+
+
+def _resample(pixels: np.ndarray, size) -> np.ndarray:
+    cols, rows = size
+    source = oiio.ImageBuf(oiio.ImageSpec(pixels.shape[1], pixels.shape[0], pixels.shape[2], oiio.FLOAT))
+    source.set_pixels(oiio.ROI(), pixels)
+    resized = oiio.ImageBufAlgo.resize(source, filtername="triangle",
+                                       roi=oiio.ROI(0, cols, 0, rows, 0, 1, 0, pixels.shape[2]))
+    return resized.get_pixels(oiio.FLOAT)
 
 
 def to_float(image, color_max: int | None = None) -> np.ndarray:

@@ -53,10 +53,12 @@ def _names(text):
 
 
 def run(args) -> int:
+    from gbump.model.files import output_folder
     from gbump.model.scene.description import load_scene
     from gbump.testbench.bench.sweep import PAPER_SCENES, QUICK_SCENES, BenchOptions, jsonable, run_bench
     from gbump.testbench.bench.points import SWEEPS, select_points
 
+    output_folder(args.out)  # a bad folder fails before the work, not after it
     sweep = "quick" if args.quick else "full"
     points = select_points(SWEEPS[sweep], _names(args.points))
     label = f"{sweep} sweep" + (", selected configurations" if args.points else "")

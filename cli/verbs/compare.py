@@ -43,6 +43,8 @@ def run(args) -> int:
     from gbump.model.pipeline.prepare import prepare_scene
     from gbump.model.scene.description import load_scene
 
+    if args.out:
+        output_folder(args.out)  # a bad folder fails before the work, not after it
     cfg = config_from_args(args)
     prepared = prepare_scene(load_scene(args.scene), cfg)
     comparison = compare_engines(prepared, args.size, args.engines)

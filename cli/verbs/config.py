@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+from gbump.model.files import output_file
 from gbump.model.spec.bounds import fragment_error_bound
 
 from gbump.common import add_config_option, config_from_args
@@ -22,6 +23,8 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
+    if args.write:
+        output_file(args.write)
     cfg = config_from_args(args)
     if args.write:
         cfg.save(args.write)

@@ -45,11 +45,14 @@ def _probability(text: str) -> float:
 
 
 def run(args) -> int:
+    from gbump.model.files import output_folder
     from gbump.model.scene.description import load_scene
     from gbump.testbench.simulation.cosim import cosim_scene, make_engine
     from gbump.testbench.simulation.protocol import EngineError
     from gbump.testbench.simulation.stalls import StallPattern
 
+    if args.output:
+        output_folder(args.output)  # a bad folder fails before the work, not after it
     cfg = config_from_args(args)
     scene = load_scene(args.scene)
     engine = make_engine(args.engine, cfg)

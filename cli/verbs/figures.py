@@ -28,8 +28,10 @@ def add_arguments(parser):
 
 def run(args) -> int:
     from gbump.model.gallery.figures import render_panel, select_figures
+    from gbump.model.files import output_folder
     from gbump.model.gallery.page import write_gallery
 
+    output_folder(args.out)  # a bad folder fails before the work, not after it
     cfg = config_from_args(args)
     figures = select_figures(args.only)
     rendered = []

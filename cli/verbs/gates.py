@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import sys
 
+from gbump.model.files import output_folder
 from gbump.model.progress import task
 from gbump.testbench.gates.estimate import FLOWS, PAPER_RANGE, SynthesisError, cache_dir, gate_report
 from gbump.testbench.gates.sweep import load_sweep, run_sweep
@@ -34,6 +35,7 @@ def run(args) -> int:
     cfg = config_from_args(args)
     try:
         if args.sweep:
+            output_folder(args.out)  # a bad folder fails before the sweep, not after it
             return _sweep(args, cfg)
         with task("synthesis", len(FLOWS)) as bar:
             report = gate_report(cfg, jobs=args.jobs, use_cache=not args.no_cache,

@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 from gbump.model.errors import ConfigError, GbumpError
+from gbump.model.files import output_folder
 
 from gbump.common import add_config_option, config_from_args, parse_size
 
@@ -32,6 +33,7 @@ def run(args) -> int:
     # Imported here so that the other verbs never pay for loading Amaranth.
     from gbump.hdl.verilog import generate_verilog
 
+    output_folder(args.out)  # a bad folder fails before the work, not after it
     cfg = config_from_args(args)
     hardware = _for_scene(args, cfg) if args.for_scene else None
     if hardware is not None:

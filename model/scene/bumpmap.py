@@ -16,6 +16,7 @@ import numpy as np
 from gbump.model.errors import SceneError
 from gbump.model.scene.heightfield import cylinder_normals, height_field, normals_from_heights
 from gbump.model.image_io import read_image
+from gbump.model.limits import check_map
 
 __all__ = ["Map2D", "BumpMap", "FILTERS", "make_bump_map", "make_texture"]
 
@@ -74,18 +75,31 @@ class BumpMap(Map2D):
 
 def make_bump_map(spec, base_dir, where) -> BumpMap:
     """The bump map of a scene's ``bump`` table (a :class:`~gbump.model.scene.description.BumpSpec`)."""
+    if spec.pattern == "image":
+        image = read_image(base_dir / spec.file, f"{where}.file", spec.size)
+        _in_unit_range(image, f"{where}.file", spec.file)
+        check_map(image.shape[1], image.shape[0], f"{where}.file")
+        heights = image[::-1, :, :3].mean(axis=2) * spec.params.get("depth", 1.0)
+        return _bump_map(normals_from_heights(heights), spec)
     cols, rows = spec.size
     if spec.pattern == "cylinder":
         normals = cylinder_normals(rows, cols, **spec.params)
-    elif spec.pattern == "image":
-        image = read_image(base_dir / spec.file, f"{where}.file")
-        heights = image[::-1, :, :3].mean(axis=2) * spec.params.get("depth", 1.0)
-        normals = normals_from_heights(heights)
     else:
         normals = normals_from_heights(height_field(spec.pattern, rows, cols, spec.params, where))
+    return _bump_map(normals, spec)
+
+
+def _bump_map(normals, spec) -> BumpMap:
     flat = (normals[..., 0] == 0) & (normals[..., 1] == 0)
     normals[flat] = (0.0, 0.0, 1.0)  # also turns -0.0 into 0.0
     return BumpMap(normals, spec.repeat, spec.filter)
+
+
+def _in_unit_range(values, where, name) -> None:
+    """Image values are refused outside [0, 1], for heights as for textures: nothing is clamped."""
+    if values.min() < 0 or values.max() > 1:
+        raise SceneError(f"{where}: image '{name}' has values outside [0, 1] "
+                         f"(from {values.min():.6g} to {values.max():.6g})")
 
 
 def make_texture(material, base_dir, where) -> Map2D | None:
@@ -103,6 +117,5 @@ def make_texture(material, base_dir, where) -> Map2D | None:
         if values.shape[2] == 1:
             values = np.repeat(values, 3, axis=2)
         values = values[:, :, :3]
-        if values.min() < 0 or values.max() > 1:
-            raise SceneError(f"{where}.texture: image '{material.texture}' has values outside [0, 1]")
+        _in_unit_range(values, f"{where}.texture", material.texture)
     return Map2D(np.ascontiguousarray(values), material.texture_repeat, material.texture_filter)

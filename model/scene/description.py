@@ -18,7 +18,8 @@ from gbump.model.scene.builtin import BUILTIN_SCENES
 from gbump.model.scene.bumpmap import FILTERS
 from gbump.model.errors import SceneError
 from gbump.model.scene.heightfield import PATTERNS
-from gbump.model.scene.toml_reader import Table
+from gbump.model.limits import MAX_MAP_SIDE, check_map, check_mesh
+from gbump.model.scene.toml_reader import Table, too_short
 
 __all__ = [
     "Camera", "DistantLight", "PointLight", "SpotLight", "Material", "BumpSpec", "MeshSpec",
@@ -97,7 +98,7 @@ class Material:
 @dataclass(frozen=True)
 class BumpSpec:
     pattern: str = "flat"
-    size: tuple = (256, 256)          # (cols, rows) texels
+    size: tuple | None = (256, 256)   # (cols, rows) texels; None: an image pattern's own size
     repeat: tuple = (1.0, 1.0)
     filter: str = "nearest"
     file: str | None = None
@@ -149,6 +150,8 @@ def load_scene(name_or_path) -> Scene:
     if text in BUILTIN_SCENES:
         return parse_scene(BUILTIN_SCENES[text], f"built-in scene '{text}'", Path("."), text)
     path = Path(text)
+    if path.is_dir():
+        raise SceneError(f"{path}: is a folder, not a scene file")
     if not path.is_file():
         raise SceneError(f"unknown scene '{text}': not a built-in ({', '.join(BUILTIN_SCENES)}) and no such file")
     try:
@@ -190,8 +193,8 @@ def _camera(t: Table) -> Camera:
     if far <= near:
         raise t.error("far", f"must be greater than near = {near:g}, not {far:g}")
     forward = np.subtract(target, position)
-    if not np.any(forward):
-        raise t.error("target", "must differ from the camera position")
+    if too_short(forward):
+        raise t.error("target", f"must differ from the camera position: their difference {too_short(forward)}")
     if np.linalg.norm(np.cross(forward, up)) < 1e-9 * np.linalg.norm(forward) * np.linalg.norm(up):
         raise t.error("up", "must not be parallel to the viewing direction")
     t.done()
@@ -255,10 +258,21 @@ def _mesh(t: Table) -> MeshSpec:
             params[key] = t.integer(key, default, 1, 256)
         else:
             params[key] = t.number(key, default, 0.0, lo_open=True)
+    if "segments" in params or "density" in params:
+        key = "segments" if "segments" in params else "density"
+        check_mesh(_triangles(kind, params), f"{t.source}: key '{t.key(key)}'")
     if kind == "torus" and params["minor"] >= params["major"]:
         raise t.error("minor", f"must be less than major = {params['major']:g}, not {params['minor']:g}")
     file = t.string("file") if kind == "obj" else None
     return MeshSpec(kind, params, file)
+
+
+def _triangles(kind: str, params: dict) -> int:
+    """How many triangles a built-in mesh of these parameters has (at most; caps included)."""
+    if kind == "teapot":
+        return 32 * 2 * params["density"] ** 2
+    nu, nv = params["segments"]
+    return 2 * nu * (nv + 1)
 
 
 def _material(t: Table) -> Material:
@@ -290,7 +304,10 @@ _PATTERN_KEYS = {
 
 def _bump(t: Table) -> BumpSpec:
     pattern = t.choice("pattern", PATTERNS, "flat")
-    size = t.vector("size", 2, (256, 256), 1, 4096, integer=True)
+    # An image's own size, unless size asks for another (the image is then resampled).
+    size = t.vector("size", 2, None if pattern == "image" else (256, 256), 1, MAX_MAP_SIDE, integer=True)
+    if size is not None:
+        check_map(*size, f"{t.source}: key '{t.key('size')}'")
     repeat = t.vector("repeat", 2, (1.0, 1.0), 0.0, nonzero=True)
     if min(repeat) <= 0:
         raise t.error("repeat", f"must be two numbers greater than 0, not {list(repeat)}")

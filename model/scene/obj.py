@@ -16,6 +16,8 @@ import math
 import numpy as np
 
 from gbump.model.errors import SceneError
+from gbump.model.files import input_file
+from gbump.model.scene.toml_reader import too_short
 from gbump.model.scene.mesh import Mesh, smooth_normals
 
 __all__ = ["read_obj", "parse_obj"]
@@ -24,6 +26,7 @@ _IGNORED = {"o", "g", "s", "mtllib", "usemtl"}
 
 
 def read_obj(path) -> Mesh:
+    path = input_file(path, "OBJ file")
     try:
         with open(path, encoding="utf-8") as f:
             text = f.read()
@@ -60,7 +63,10 @@ def parse_obj(text: str, source: str = "<obj>") -> Mesh:
         elif head == "vt":
             uvs.append((_numbers(parts, (1, 3), where, "vt") + [0.0])[:2])
         elif head == "vn":
-            normals.append(_numbers(parts, (3, 3), where, "vn"))
+            normal = _numbers(parts, (3, 3), where, "vn")
+            if too_short(normal):
+                raise SceneError(f"{where}: 'vn' {too_short(normal)}")
+            normals.append(normal)
         elif head == "f":
             if len(parts) < 3:
                 raise SceneError(f"{where}: a face needs at least 3 corners, not {len(parts)}")
@@ -113,10 +119,7 @@ def _build(positions, uvs, normals, corners, faces, source):
     uv = uvs[unique[:, 1]] if has_uv.all() else np.zeros((len(unique), 2))
     if has_normal.all():
         n = normals[unique[:, 2]]
-        length = np.linalg.norm(n, axis=1)
-        if np.any(length == 0):
-            raise SceneError(f"{source}: a vertex normal is the zero vector")
-        n = n / length[:, None]
+        n = n / np.linalg.norm(n, axis=1)[:, None]  # no normal is too short: each 'vn' was checked
     else:
         n = smooth_normals(p, tri)
     return Mesh(p, n, uv, tri).check(source)

@@ -12,10 +12,21 @@ import math
 
 from gbump.model.errors import SceneError
 
-__all__ = ["Table", "REQUIRED", "LIMIT"]
+__all__ = ["Table", "REQUIRED", "LIMIT", "NEAR_ZERO", "too_short"]
 
 REQUIRED = object()
 LIMIT = 1e6  # no number of a scene may exceed this magnitude: products of coordinates stay finite
+# A vector that must give a direction is at least this long: 1e-15 of the largest coordinate, a few
+# units in the last place of double precision, so that normalizing it neither underflows nor amplifies noise.
+NEAR_ZERO = 1e-15 * LIMIT
+
+
+def too_short(values) -> str | None:
+    """Why ``values`` cannot give a direction, or None if it can."""
+    length = math.hypot(*values)
+    if length < NEAR_ZERO:
+        return f"is too short to give a direction (length {length:.3g}, at least {NEAR_ZERO:g} is needed)"
+    return None
 
 
 class Table:
@@ -85,8 +96,8 @@ class Table:
             and math.isfinite(x) and lo <= x <= hi for x in value)
         if not ok:
             raise self.error(name, f"must be a list of {size} {kind}{bounds}, not {value!r}")
-        if nonzero and all(x == 0 for x in value):
-            raise self.error(name, "must not be the zero vector")
+        if nonzero and too_short(value):
+            raise self.error(name, too_short(value))
         return tuple(value) if integer else tuple(float(x) for x in value)
 
     def color(self, name, default=REQUIRED):

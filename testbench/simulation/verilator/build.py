@@ -19,7 +19,6 @@ import importlib.metadata
 import json
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
@@ -28,6 +27,8 @@ from pathlib import Path
 
 from gbump.model import cache
 from gbump.model.config import EngineConfig
+from gbump.model.errors import ToolError, limit_reached
+from gbump.testbench import children
 
 from gbump.testbench.simulation.ports import PortMap
 
@@ -42,7 +43,7 @@ FLAGS = ("--cc", "--exe", "--build", "-O3", "--x-assign", "fast", "--x-initial",
 CFLAGS = "-fPIC -O2"
 
 
-class BuildError(RuntimeError):
+class BuildError(ToolError):
     """Verilator or the C++ compiler failed; the message ends with the log's tail."""
 
 
@@ -184,10 +185,10 @@ def _compile(cfg, directory: Path, sources: dict, header: bytes, ports: PortMap)
         command = [str(verilator), *FLAGS, "-j", str(os.cpu_count() or 1), "--top-module", ports.top,
                    "--Mdir", "obj", "-CFLAGS", f"{CFLAGS} -I{work}", "-LDFLAGS", "-shared",
                    "-o", LIBRARY, VERILOG, "harness.cpp"]
-        done = subprocess.run(command, cwd=work, capture_output=True, text=True)
+        done = children.run(command, cwd=work)
         (work / "build.log").write_text(done.stdout + done.stderr)
         if done.returncode != 0:
-            tail = " | ".join((done.stdout + done.stderr).strip().splitlines()[-6:])
+            tail = limit_reached(done.stdout + done.stderr) or " | ".join((done.stdout + done.stderr).strip().splitlines()[-6:])
             raise BuildError(f"Verilator build failed (log: {work / 'build.log'}): {tail}")
         shutil.move(str(work / "obj" / LIBRARY), work / LIBRARY)
         shutil.rmtree(work / "obj")
