@@ -118,3 +118,6 @@ class _Bar:
 
     def update(self, done: float, total: float | None = None) -> None:
         self.bars.update(self.task, completed=done, **({} if total is None else {"total": total}))
+
+    def describe(self, text: str) -> None:
+        self.bars.update(self.task, description=text)

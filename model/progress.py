@@ -10,8 +10,9 @@ testbench stay silent in tests and scripts, and need no display library.
 from __future__ import annotations
 
 import contextlib
+import functools
 
-__all__ = ["task", "showing"]
+__all__ = ["task", "shown", "showing"]
 
 _display = None
 
@@ -23,15 +24,33 @@ class _Silent:
     def update(self, done: float, total: float | None = None) -> None:
         pass
 
+    def describe(self, text: str) -> None:
+        pass
+
 
 @contextlib.contextmanager
 def task(label: str, total: float | None = None):
-    """A unit of work of ``total`` steps (``None``: unknown); yields an object with ``advance`` and ``update``."""
+    """A unit of work of ``total`` steps (``None``: unknown).
+
+    Yields a handle with ``advance(amount)``, ``update(done, total)`` and
+    ``describe(text)`` (what the work is doing now).
+    """
     if _display is None:
         yield _Silent()
         return
     with _display(label, total) as handle:
         yield handle
+
+
+def shown(label: str):
+    """Decorate a function so that each call is one :func:`task` of unknown length."""
+    def decorate(function):
+        @functools.wraps(function)
+        def wrapper(*args, **kwargs):
+            with task(label):
+                return function(*args, **kwargs)
+        return wrapper
+    return decorate
 
 
 @contextlib.contextmanager

@@ -7,6 +7,8 @@ import json
 import sys
 from pathlib import Path
 
+from gbump.model.progress import task
+
 from gbump.common import add_executor_options, parse_size, positive_int
 
 NAME = "bench"
@@ -71,8 +73,10 @@ def run(args) -> int:
         clock_mhz=args.clock_mhz, rtl=not args.no_rtl, gates=not args.no_gates, peer=not args.no_peer,
         peer_size=args.peer_size or (512 if args.quick else 1024), peer_frames=2 if args.quick else 5,
         fast_path_repeat=3 if args.quick else 5, jobs=args.jobs, scheduler=args.scheduler,
-        command=_command(args), progress=_progress if sys.stderr.isatty() else None)
-    report = run_bench(options)
+        command=_command(args))
+    with task("bench") as bar:
+        options.progress = lambda text: bar.describe(f"bench: {text}")
+        report = run_bench(options)
     if args.json:
         print(json.dumps(jsonable(report), indent=1))
     else:
@@ -101,6 +105,3 @@ def _command(args) -> str:
                                     ("--no-rtl", args.no_rtl)) if on]
     return " ".join(words + ["-o", args.out])
 
-
-def _progress(text):
-    print(f"bench: {text}", file=sys.stderr, flush=True)

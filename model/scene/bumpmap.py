@@ -16,6 +16,8 @@ import numpy as np
 from gbump.model.errors import SceneError
 from gbump.model.scene.heightfield import cylinder_normals, height_field, normals_from_heights
 from gbump.model.image_io import read_image
+from gbump.model.interrupt import at_once
+from gbump.model.progress import shown
 from gbump.model.limits import check_map
 
 __all__ = ["Map2D", "BumpMap", "FILTERS", "make_bump_map", "make_texture"]
@@ -73,6 +75,8 @@ class BumpMap(Map2D):
         return n
 
 
+@at_once
+@shown("bump map")
 def make_bump_map(spec, base_dir, where) -> BumpMap:
     """The bump map of a scene's ``bump`` table (a :class:`~gbump.model.scene.description.BumpSpec`)."""
     if spec.pattern == "image":

@@ -15,6 +15,8 @@ import numpy as np
 
 from gbump.model.config import EngineConfig
 from gbump.model.errors import GbumpError
+from gbump.model.interrupt import at_once
+from gbump.model.progress import shown
 from gbump.model.spec.fixedpoint import signed_code
 
 __all__ = ["Palette", "build_palette", "encode_normals"]
@@ -54,6 +56,8 @@ def encode_normals(palette_normals, normals, chunk: int = 1 << 14):
     return out.reshape(np.shape(normals)[:-1])
 
 
+@at_once
+@shown("palette build")
 def build_palette(cfg: EngineConfig, normal_map, iterations: int = 24, seed: int = 1) -> Palette:
     """Cluster ``normal_map`` (…, 3, unit vectors) into ``cfg.palette_entries`` orientations."""
     flat = np.asarray(normal_map, dtype=np.float64).reshape(-1, 3)

@@ -28,6 +28,7 @@ from pathlib import Path
 from gbump.model import cache
 from gbump.model.config import EngineConfig
 from gbump.model.errors import ToolError, limit_reached
+from gbump.model.progress import shown
 from gbump.testbench import children
 
 from gbump.testbench.simulation.ports import PortMap
@@ -173,6 +174,7 @@ def _build(cfg: EngineConfig, generate, log) -> Build:
         return _compile(cfg, directory, sources, header, ports)
 
 
+@shown("Verilator build")
 def _compile(cfg, directory: Path, sources: dict, header: bytes, ports: PortMap) -> Build:
     start = time.perf_counter()
     work = Path(tempfile.mkdtemp(prefix=directory.name + ".", dir=directory.parent))
