@@ -214,7 +214,7 @@ class EngineConfig:
 
     @classmethod
     def load(cls, path) -> "EngineConfig":
-        path = input_file(path, "configuration file")
+        path = input_file(path, "configuration file", ConfigError)
         try:
             text = path.read_text()
         except OSError as e:

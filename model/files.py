@@ -40,13 +40,17 @@ def reason(e: OSError) -> str:
     return e.strerror or str(e)
 
 
-def input_file(path, what: str) -> Path:
-    """``path`` as an existing file to read, ``what`` naming its kind ("scene file", "image")."""
+def input_file(path, what: str, error=GbumpError, where: str | None = None) -> Path:
+    """``path`` as an existing file to read; ``what`` names its kind ("scene file", "image").
+
+    A folder or a missing file raises ``error`` naming the path (after ``where``, the key that named it).
+    """
     path = Path(path)
+    prefix = f"{where}: " if where else ""
     if path.is_dir():
-        raise GbumpError(f"{path}: is a folder, not a {what}")
+        raise error(f"{prefix}{path}: is a folder, not a {what}")
     if not path.exists():
-        raise GbumpError(f"{path}: no such {what}")
+        raise error(f"{prefix}{path}: cannot read {what}: no such file")
     return path
 
 

@@ -31,7 +31,7 @@ def read_image(path, where: str | None = None, size: tuple | None = None) -> np.
     range of its neighbours.
     """
     label = where or str(path)
-    input_file(path, "image")
+    input_file(path, "image", SceneError, where)
     with quiet_stderr():
         inp = oiio.ImageInput.open(str(path))
     if inp is None:

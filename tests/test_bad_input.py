@@ -121,7 +121,7 @@ CASES = [
     Case("engine value out of range", ["config", "--config", "{tmp}/e.toml"], 2, ("e.toml", "n_lights"),
          {"e.toml": "[engine]\nn_lights = 0\n"}),
     Case("unknown scene", ["render", "no-such-scene"], 2, ("no-such-scene", "built-in")),
-    Case("bump image missing", RENDER, 2, ("h.png", "no such image"),
+    Case("bump image missing", RENDER, 2, ("bump.file", "h.png", "no such file"),
          {"s.toml": scene(bump='[object.bump]\npattern = "image"\nfile = "h.png"')}),
     Case("bump heights outside [0, 1]", RENDER, 2, ("bump.file", "h.exr", "outside [0, 1]"),
          {"s.toml": scene(bump='[object.bump]\npattern = "image"\nfile = "h.exr"'), "h.exr": "heights:2.0"}),
@@ -275,3 +275,53 @@ def test_an_interrupt_stops_a_palette_build_within_a_second():
     child.wait(30)
     assert time.monotonic() - start < 1.0
     assert child.returncode == -signal.SIGINT
+
+
+def test_warnings_are_held_back_beside_an_error(monkeypatch, capsys):
+    import warnings
+
+    from gbump.model.errors import GbumpError
+    from gbump.verbs import config
+
+    def run(args):
+        warnings.warn("invalid value encountered in divide", RuntimeWarning)
+        raise GbumpError("scene.toml: key 'x': bad")
+
+    monkeypatch.setattr(config, "run", run)
+    code, err = run_case(["config"], capsys)
+    assert code == 2 and err.splitlines() == ["gbump config: error: scene.toml: key 'x': bad"]
+
+
+def test_a_damaged_image_gives_one_line_and_no_libpng_chatter(tmp_path, capfd):
+    write_image(tmp_path / "t.png", np.full((64, 64, 3), 0.5))
+    data = (tmp_path / "t.png").read_bytes()
+    (tmp_path / "t.png").write_bytes(data[:len(data) // 2])
+    (tmp_path / "s.toml").write_text(scene(bump='[object.material]\ntexture = "t.png"'))
+    try:
+        code = main(["render", str(tmp_path / "s.toml"), "--size", "16x12"])
+    except SystemExit as e:
+        code = e.code
+    err = capfd.readouterr().err   # the process's own stderr: what libpng would print lands here
+    assert code == 2
+    assert len(err.splitlines()) == 1 and "t.png" in err, err
+
+
+def test_an_image_file_too_large_is_refused_from_its_header():
+    from gbump.model.errors import GbumpError
+    from gbump.model.limits import check_image
+
+    with pytest.raises(GbumpError, match=r"h\.exr: an image of 30000x30000x3 would take about .* GiB"):
+        check_image(30000, 30000, 3, "h.exr")
+
+
+def test_progress_is_silent_off_a_terminal_and_with_quiet_or_json(monkeypatch):
+    import argparse
+
+    from gbump.common import progress_display
+
+    monkeypatch.setattr(sys.stdout, "isatty", lambda: True)
+    assert progress_display(argparse.Namespace(quiet=False, json=False)) is not None
+    assert progress_display(argparse.Namespace(quiet=True, json=False)) is None
+    assert progress_display(argparse.Namespace(quiet=False, json=True)) is None
+    monkeypatch.setattr(sys.stdout, "isatty", lambda: False)
+    assert progress_display(argparse.Namespace(quiet=False, json=False)) is None

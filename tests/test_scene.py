@@ -199,6 +199,16 @@ def test_height_map_from_image(tmp_path):
     assert "none.png" in scene_error(tmp_path, missing)
 
 
+def test_an_image_bump_is_resampled_to_its_size(tmp_path):
+    heights = np.zeros((16, 16, 3))
+    heights[4:12, 4:12] = 1.0
+    write_image(tmp_path / "h.png", heights)
+    text = MINIMAL + '[object.bump]\npattern = "image"\nfile = "h.png"\nsize = [32, 8]\n'
+    (tmp_path / "s.toml").write_text(text)
+    prepared = prepare_scene(load_scene(tmp_path / "s.toml"), EngineConfig(normal_source="direct"))
+    assert prepared.bump_maps[0].values.shape == (8, 32, 3)   # rows, cols from size = [cols, rows]
+
+
 def test_repeat_and_filters():
     from gbump.model.scene.bumpmap import BumpMap
 

@@ -26,7 +26,7 @@ _IGNORED = {"o", "g", "s", "mtllib", "usemtl"}
 
 
 def read_obj(path) -> Mesh:
-    path = input_file(path, "OBJ file")
+    path = input_file(path, "OBJ file", SceneError)
     try:
         with open(path, encoding="utf-8") as f:
             text = f.read()
