@@ -185,14 +185,17 @@ def test_cylinder_map_holds_the_facet_normals():
     assert np.isclose(angles[0], -15 + 0.15) and np.isclose(angles[-1], 15 - 0.15)
 
 
-def test_height_map_from_image(tmp_path):
+def _image_bump(tmp_path, keys):
+    """The bump map of a scene whose bump is a 16x16 image of a raised square, with ``keys`` added."""
     heights = np.zeros((16, 16, 3))
     heights[4:12, 4:12] = 1.0
     write_image(tmp_path / "h.png", heights)
-    text = MINIMAL + '[object.bump]\npattern = "image"\nfile = "h.png"\ndepth = 0.05\n'
-    (tmp_path / "s.toml").write_text(text)
-    prepared = prepare_scene(load_scene(tmp_path / "s.toml"), EngineConfig(normal_source="direct"))
-    n = prepared.bump_maps[0].values
+    (tmp_path / "s.toml").write_text(MINIMAL + f'[object.bump]\npattern = "image"\nfile = "h.png"\n{keys}\n')
+    return prepare_scene(load_scene(tmp_path / "s.toml"), EngineConfig(normal_source="direct")).bump_maps[0]
+
+
+def test_height_map_from_image(tmp_path):
+    n = _image_bump(tmp_path, "depth = 0.05").values
     assert n.shape == (16, 16, 3)
     assert n[8, 8, 2] == 1.0 and n[8, 4, 0] < -0.1   # rising edge on the left leans to −u
     missing = MINIMAL + '[object.bump]\npattern = "image"\nfile = "none.png"\n'
@@ -200,13 +203,7 @@ def test_height_map_from_image(tmp_path):
 
 
 def test_an_image_bump_is_resampled_to_its_size(tmp_path):
-    heights = np.zeros((16, 16, 3))
-    heights[4:12, 4:12] = 1.0
-    write_image(tmp_path / "h.png", heights)
-    text = MINIMAL + '[object.bump]\npattern = "image"\nfile = "h.png"\nsize = [32, 8]\n'
-    (tmp_path / "s.toml").write_text(text)
-    prepared = prepare_scene(load_scene(tmp_path / "s.toml"), EngineConfig(normal_source="direct"))
-    assert prepared.bump_maps[0].values.shape == (8, 32, 3)   # rows, cols from size = [cols, rows]
+    assert _image_bump(tmp_path, "size = [32, 8]").values.shape == (8, 32, 3)   # size is [cols, rows]
 
 
 def test_repeat_and_filters():
