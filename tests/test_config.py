@@ -1,4 +1,5 @@
 import dataclasses
+import json
 import subprocess
 import sys
 
@@ -103,3 +104,16 @@ def test_cli_config_show_and_bad_file(tmp_path):
     assert out.returncode == 2
     assert out.stderr.strip() == f"gbump config: error: {bad}: key 'normal_bits': must be an integer between 4 and 18, not 40"
     assert "Traceback" not in out.stderr
+
+
+def test_cli_bounds_for_some_lights_lit(capsys):
+    from gbump.__main__ import main
+    from gbump.model.spec.bounds import fragment_error_bound
+
+    assert main(["config", "--bounds", "--lights", "1", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["bounds"]["lights"] == 1
+    assert doc["bounds"]["output_lsb"] == fragment_error_bound(EngineConfig(), 32.0, lights=1).output_lsb
+    assert doc["bounds"]["output_lsb"] < fragment_error_bound(EngineConfig(), 32.0).output_lsb
+    assert main(["config", "--bounds", "--lights", "5"]) == 2
+    assert capsys.readouterr().err.strip() == "gbump config: error: --lights 5: the engine has 4 light slots (n_lights)"
