@@ -51,7 +51,7 @@ class Executor:
         """``[fn(item) for item in items]``, run in parallel, in the order of ``items``.
 
         ``fn`` must be a module-level function (it is pickled to the workers).
-        ``progress``, if given, is called with each item's index as it finishes.
+        ``progress``, if given, is called with each item's index and result as it finishes.
         The first failure cancels the calls not yet started and is raised.
         """
         items = list(items)
@@ -64,7 +64,7 @@ class Executor:
                 i = futures[future]
                 results[i] = future.result()
                 if progress is not None:
-                    progress(i)
+                    progress(i, results[i])
         except BaseException:
             for future in futures:
                 future.cancel()

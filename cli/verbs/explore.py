@@ -53,7 +53,7 @@ def run(args) -> int:
     with Executor(args.jobs, args.scheduler) as executor:
         with task(f"explore ({args.budget} points, {executor.where})", args.budget) as bar:
             result = explore(space, args.budget, scenes, args.size, executor, resume=args.resume, seed=args.seed,
-                             progress=lambda _i: bar.advance())
+                             progress=bar.advance)
     meta = {"scenes": list(scenes), "size": list(args.size), "budget": args.budget, "space_size": space.size,
             "axes": list(space.axes), "executor": executor.where}
     paths = write_outputs(result, args.out, meta)

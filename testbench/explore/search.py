@@ -70,9 +70,15 @@ class _Runner:
             else:
                 todo.append((name, cfg))
         jobs = [(_fields(cfg), self.scenes, self.size) for _, cfg in todo]
-        figures = self.executor.map(evaluate_point, jobs, progress=self.progress)
+
+        def finished(i, row):
+            # Stored as each point finishes, so that an interrupted run resumes from there.
+            store_point(keys[todo[i][1].digest()], row)
+            if self.progress is not None:
+                self.progress()
+
+        figures = self.executor.map(evaluate_point, jobs, progress=finished)
         for (name, cfg), row in zip(todo, figures):
-            store_point(keys[cfg.digest()], row)
             self.result.evaluated += 1
             self._add(name, cfg, source, row, cached=False)
         for name, cfg in named:

@@ -161,4 +161,4 @@ def run_sweep(configs, *, jobs: int = 2, scheduler: str | None = None, use_cache
     """
     with Executor(jobs, scheduler) as executor:
         return executor.map(_report, [(cfg, use_cache) for cfg in configs],
-                            progress=None if progress is None else lambda _i: progress())
+                            progress=None if progress is None else lambda _i, _report: progress())
