@@ -1,0 +1,127 @@
+"""Per-unit vectors: the light loop and the blending unit alone, for a chip team's unit-level tests.
+
+``units/light_loop/``: ``frag.hex`` (fragments as the light loop takes them:
+the normal in place of the palette index), ``state.hex``, ``ops.hex`` (every
+light cycle the loop must issue, in order: per fragment one op per enabled
+light slot, lowest first, or one op with ``k = 0`` when none is enabled);
+``units/blend/``: ``ops.hex``, ``loads.hex`` (bits 0–31 the op before which
+power table bits 32–63 is written, while the unit is idle, as at the top),
+``power.hex``, ``expected.hex`` (one colour per fragment). Each folder has
+the unit's Verilog and a ``ports.json`` with every payload's bit map.
+
+The ops are derived from the stream by the specification's own enable rule
+(``light_enables`` after the unperturbed skip), whole-array.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+from amaranth.back import verilog
+from amaranth.hdl import Shape
+from amaranth.lib import data, wiring
+
+from gbump.hdl.blend import BlendingUnit
+from gbump.hdl.layouts import leaf_fields, normal_fragment_layout, op_layout, state_layout
+from gbump.hdl.light_loop import LightLoop
+from gbump.model.spec.fragment import fetch_normals, light_enables, unperturbed_mask
+from gbump.model.spec.records import FragmentStream
+
+from gbump.testbench.export.hexfiles import hex_lines
+from gbump.testbench.simulation.payload import Field, pack, record_columns
+
+__all__ = ["light_ops", "unit_files", "unit_ports"]
+
+
+def _fields(layout) -> tuple:
+    return tuple(Field(leaf.name, leaf.offset, leaf.width, leaf.signed) for leaf in leaf_fields(layout))
+
+
+def light_ops(stream: FragmentStream) -> tuple[np.ndarray, dict]:
+    """(fragment of each op, op columns by field name of ``op_layout``): every light cycle, in order."""
+    cfg = stream.cfg
+    frags, tris = stream.fragments, stream.triangles
+    t = frags["triangle"].astype(np.intp)
+    palette_of = tris["palette"][t] if cfg.normal_source == "palette" else None
+    normals = fetch_normals(cfg, frags, stream.palette, palette_of)
+    skip = unperturbed_mask(cfg, normals) if cfg.skip_unperturbed else np.zeros(len(frags), bool)
+    enabled = light_enables(cfg, tris["enable"][t], skip)
+    lit_frag, lit_slot = np.nonzero(enabled)
+    dark = np.flatnonzero(~enabled.any(axis=1))
+    frag_of = np.concatenate([lit_frag, dark])
+    slot = np.concatenate([lit_slot, np.zeros(len(dark), np.intp)])
+    order = np.lexsort((slot, frag_of))
+    frag_of, slot, has_light = frag_of[order], slot[order], np.concatenate([np.ones(len(lit_frag), bool),
+                                                                            np.zeros(len(dark), bool)])[order]
+    first = np.ones(len(frag_of), bool)
+    first[1:] = frag_of[1:] != frag_of[:-1]
+    last = np.ones(len(frag_of), bool)
+    last[:-1] = frag_of[1:] != frag_of[:-1]
+    tri = tris[t[frag_of]]
+    per_op = {"first": first, "last": last, "normal": normals[frag_of],
+              "k": np.where(has_light, tri["k"][np.arange(len(slot)), slot], 0),
+              "gouraud": frags["gouraud"][frag_of], "texel": frags["texel"][frag_of]}
+    names = {leaf.name.split("[")[0] for leaf in leaf_fields(op_layout(cfg))}
+    for name in names - set(per_op):
+        per_op[name] = frags[name][frag_of] if name == "bary" else tri[name][np.arange(len(slot)), slot]
+    records = np.zeros(len(frag_of), dtype=[(name, np.int64, np.shape(value)[1:]) for name, value in per_op.items()])
+    for name, value in per_op.items():
+        records[name] = value
+    return frag_of, record_columns(records, _fields(op_layout(cfg)))
+
+
+def unit_ports(component: wiring.Component) -> list:
+    """The unit's ports as its Verilog names them, payloads with their bit maps (as ``ports.json``)."""
+    ports = [{"name": "clk", "direction": "input", "width": 1}, {"name": "rst", "direction": "input", "width": 1}]
+    for path, member in component.signature.members.flatten():
+        if member.is_port:
+            entry = {"name": "__".join(map(str, path)), "direction": "input" if member.flow == wiring.In else "output",
+                     "width": Shape.cast(member.shape).width}
+            if isinstance(member.shape, data.Layout):
+                entry["fields"] = [f.__dict__ for f in _fields(member.shape)]
+            ports.append(entry)
+    return ports
+
+
+def _unit(component, name: str, files: dict) -> dict:
+    text = verilog.convert(component, name=name, emit_src=False, strip_internal_attrs=True)
+    files[f"{name}.v"] = text.encode()
+    files["ports.json"] = (json.dumps({"module": name, "ports": unit_ports(component)}, indent=2) + "\n").encode()
+    return files
+
+
+def unit_files(stream: FragmentStream, plan, packed, expected_words, color_width: int) -> dict:
+    """``{relative path: bytes}`` of both units' folders."""
+    cfg = stream.cfg
+    frag_of, ops = light_ops(stream)
+    op_fields = _fields(op_layout(cfg))
+    op_width = Shape.cast(op_layout(cfg)).width
+    op_words = pack(op_fields, ops, len(frag_of), op_width, "light op")
+    normal_layout = normal_fragment_layout(cfg)
+    frags = stream.fragments.copy() if cfg.normal_source == "direct" else _with_normals(stream)
+    normal_words = pack(_fields(normal_layout), record_columns(frags, _fields(normal_layout),
+                                                               {"first": plan.first.astype(np.int64)}),
+                        len(frags), Shape.cast(normal_layout).width, "fragment")
+    loop = _unit(LightLoop(cfg), "gbump_light_loop", {
+        "frag.hex": hex_lines(normal_words, Shape.cast(normal_layout).width),
+        "state.hex": hex_lines(packed.state, Shape.cast(state_layout(cfg)).width),
+        "ops.hex": hex_lines(op_words, op_width),
+    })
+    blend = {"ops.hex": hex_lines(op_words, op_width), "expected.hex": hex_lines(expected_words, color_width)}
+    if cfg.specular_unit:
+        # A load before fragment f comes before that fragment's first op.
+        op_at = np.searchsorted(frag_of, plan.load_at[plan.load_power >= 0])
+        table = plan.load_power[plan.load_power >= 0]
+        blend["loads.hex"] = hex_lines(np.stack([op_at, table], axis=1).astype(np.uint32), 64)
+        blend["power.hex"] = hex_lines(packed.power.reshape(-1, packed.power.shape[-1]), cfg.power_data_bits)
+    blend = _unit(BlendingUnit(cfg), "gbump_blend", blend)
+    return {**{f"units/light_loop/{k}": v for k, v in loop.items()}, **{f"units/blend/{k}": v for k, v in blend.items()}}
+
+
+def _with_normals(stream: FragmentStream) -> np.ndarray:
+    """The fragments with the palette's normal in ``normal``, as the light loop receives them."""
+    frags = stream.fragments.copy()
+    t = frags["triangle"].astype(np.intp)
+    frags["normal"] = fetch_normals(stream.cfg, frags, stream.palette, stream.triangles["palette"][t])
+    return frags
