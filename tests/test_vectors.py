@@ -87,8 +87,7 @@ def test_tb_passes_in_icarus_with_the_pysim_engines_cycles_and_counters(reload_f
 @needs_icarus
 def test_tb_reports_the_first_mismatch_and_counts_them(reload_folder, tmp_path):
     folder, stream, _ = reload_folder
-    for item in folder.iterdir():
-        shutil.copy(item, tmp_path / item.name)
+    shutil.copytree(folder, tmp_path, dirs_exist_ok=True)
     lines = (tmp_path / "expected.hex").read_text().splitlines()
     for i in (3, 11):
         lines[i] = f"{int(lines[i], 16) ^ 1:0{len(lines[i])}x}"
