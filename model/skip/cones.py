@@ -22,11 +22,17 @@ import numpy as np
 
 from gbump.model.config import EngineConfig
 from gbump.model.spec.fixedpoint import decode_signed
+from gbump.model.spec.fragment import enabled_slots
 
-__all__ = ["tile_cones", "triangle_cones", "cull_lights", "CullReport"]
+__all__ = ["tile_cones", "triangle_cones", "cull_lights", "half_intensity_lsb", "CullReport"]
 
 # Float rounding in the bound is covered by this relative margin.
 _MARGIN = 1e-9
+
+
+def half_intensity_lsb(cfg: EngineConfig) -> float:
+    """Half an LSB of the diffuse intensity: a B·L below it rounds to a diffuse term of 0."""
+    return 2.0 ** -(cfg.intensity_frac_bits + 1)
 
 
 def tile_cones(normals, tile: int, ignore=None):
@@ -110,7 +116,7 @@ def cull_lights(cfg: EngineConfig, triangles, power_tables, cos_theta, norm_max,
     """
     tri = triangles.copy()
     n = cfg.n_lights
-    enabled = ((tri["enable"][:, None].astype(np.int64) >> np.arange(n)) & 1) == 1
+    enabled = enabled_slots(cfg, tri["enable"])
     light = decode_signed(tri["light"], cfg.vector_bits)
     half = decode_signed(tri["half"], cfg.vector_bits)
     cos_theta = np.asarray(cos_theta, dtype=np.float64)
@@ -119,7 +125,7 @@ def cull_lights(cfg: EngineConfig, triangles, power_tables, cos_theta, norm_max,
     diffuse_zero = ~np.full((len(tri), n), cfg.diffuse_unit)
     if cfg.diffuse_unit:
         no_colour = np.all(tri["diffuse_color"] == 0, axis=-1)
-        rounds_to_zero = _max_dot(light, cos_theta, norm_max, slack) < 2.0 ** -(cfg.intensity_frac_bits + 1)
+        rounds_to_zero = _max_dot(light, cos_theta, norm_max, slack) < half_intensity_lsb(cfg)
         diffuse_zero = no_colour | rounds_to_zero
     specular_zero = ~np.full((len(tri), n), cfg.specular_unit)
     if cfg.specular_unit:

@@ -34,9 +34,9 @@ import numpy as np
 from gbump.model.spec.bounds import fragment_error_bound
 from gbump.model.spec.fast_stage import fast_path_work, fragments_per_triangle
 from gbump.model.spec.fixedpoint import decode_signed, signed_code
-from gbump.model.spec.fragment import unperturbed_mask
+from gbump.model.spec.fragment import enabled_slots, unperturbed_mask
 from gbump.model.spec.records import FragmentStream, interpolates
-from gbump.model.skip.cones import cull_lights, tile_cones, triangle_cones
+from gbump.model.skip.cones import cull_lights, half_intensity_lsb, tile_cones, triangle_cones
 
 __all__ = ["TILE", "cone_tile", "MapCones", "map_cones", "triangle_footprints", "cull_frame_lights",
            "light_cycles", "frame_skip_report"]
@@ -179,8 +179,7 @@ def _candidates(cfg, triangles, objects, maps) -> np.ndarray:
     intensity LSB keeps a diffuse term. (A map with a tile of skipped texels
     has shortest length 0: every triangle on it is tested.)
     """
-    n = cfg.n_lights
-    enabled = ((triangles["enable"][:, None].astype(np.int64) >> np.arange(n)) & 1) == 1
+    enabled = enabled_slots(cfg, triangles["enable"])
     if not cfg.diffuse_unit:
         return enabled.any(axis=1)
     shortest_of = np.zeros(int(objects.max(initial=0)) + 1)
@@ -188,7 +187,7 @@ def _candidates(cfg, triangles, objects, maps) -> np.ndarray:
         shortest_of[k] = cones.length.min()
     shortest = shortest_of[objects]
     lit_z = decode_signed(triangles["light"][..., 2], cfg.vector_bits)
-    threshold = 2.0 ** -(cfg.intensity_frac_bits + 1) * (1 + 1e-6)
+    threshold = half_intensity_lsb(cfg) * (1 + 1e-6)
     keeps = ((triangles["k"] > 0) & np.any(triangles["diffuse_color"] != 0, axis=-1)
              & (lit_z * shortest[:, None] >= threshold))
     return np.any(enabled & ~keeps, axis=1)

@@ -13,13 +13,10 @@ from __future__ import annotations
 import numpy as np
 
 from gbump.model.config import EngineConfig
+from gbump.model.spec.fragment import enabled_slots
 from gbump.model.spec.records import FragmentStream, triangle_dtype
 
 __all__ = ["scene_config", "repack_stream"]
-
-
-def _enabled(cfg, triangles):
-    return ((triangles["enable"][:, None].astype(np.int64) >> np.arange(cfg.n_lights)) & 1) == 1
 
 
 def _used_triangles(stream):
@@ -31,7 +28,7 @@ def _used_triangles(stream):
 def scene_config(cfg: EngineConfig, stream: FragmentStream) -> EngineConfig:
     """``cfg`` reduced to what ``stream`` needs (see the module's docstring)."""
     tri = _used_triangles(stream)
-    enabled = _enabled(cfg, tri) & (tri["k"] > 0)
+    enabled = enabled_slots(cfg, tri["enable"]) & (tri["k"] > 0)
     lights = max(int(enabled.sum(axis=1).max(initial=0)), 1)
     diffuse = cfg.diffuse_unit and bool(np.any(enabled & np.any(tri["diffuse_color"] > 0, axis=-1)))
     table_live = np.asarray(stream.power_tables).max(axis=1, initial=0) > 0
@@ -50,7 +47,7 @@ def scene_config(cfg: EngineConfig, stream: FragmentStream) -> EngineConfig:
 def repack_stream(stream: FragmentStream, reduced: EngineConfig) -> FragmentStream:
     """``stream`` rewritten for ``reduced`` (from :func:`scene_config`)."""
     cfg, tri = stream.cfg, stream.triangles
-    enabled = _enabled(cfg, tri)
+    enabled = enabled_slots(cfg, tri["enable"])
     # Stable order: enabled slots first, in their original order.
     order = np.argsort(~enabled, axis=1, kind="stable")[:, :reduced.n_lights]
     out = np.zeros(len(tri), dtype=triangle_dtype(reduced))

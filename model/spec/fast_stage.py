@@ -26,19 +26,20 @@ these saves against the specification.
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 
 from gbump.model.config import EngineConfig
-from gbump.model.spec.fragment import (STAT_NAMES, combine_fixed, diffuse_intensity, fetch_normals, interpolate_vector,
-                       light_enables, modulate_k, per_light_fields, power_address, specular_intensity,
-                       unperturbed_mask)
-from gbump.model.spec.records import FragmentStream, check_stream
+from gbump.model.spec.fragment import (StageInputs, diffuse_intensity, enabled_slots, fetch_normals, modulate_k,
+                                       power_address, run_fixed_stage, slot_vector, specular_intensity,
+                                       unperturbed_mask)
+from gbump.model.spec.records import FragmentStream
 
 __all__ = ["FAST_PATHS", "fragment_stage_fast", "fast_path_work", "unperturbed_fragments", "fragments_per_triangle"]
 
 FAST_PATHS = ("enabled_only", "unit_k", "black_colour")
 
-_CHUNK = 1 << 18
 # Below this share of enabled fragments a light slot is worth gathering; above it, masking is cheaper.
 _GATHER_SHARE = 0.8
 
@@ -47,23 +48,14 @@ def fragment_stage_fast(stream: FragmentStream, stats: dict | None = None, paths
     """Colours (N, 3) uint16, equal bit for bit to ``fragment_stage_fixed(stream, stats)``.
 
     ``paths`` names the shortcuts taken (a subset of :data:`FAST_PATHS`; none
-    gives the specification's work, for measuring what each saves).
+    gives the specification's work, for measuring what each saves). The
+    specification's driver runs the stage; this module supplies only how a
+    light slot is evaluated.
     """
-    check_stream(stream)
     unknown = set(paths) - set(FAST_PATHS)
     if unknown:
         raise ValueError(f"unknown fast paths {sorted(unknown)}; known: {', '.join(FAST_PATHS)}")
-    cfg, frags = stream.cfg, stream.fragments
-    out = np.empty((len(frags), 3), dtype=np.uint16)
-    if stats is not None:
-        for name in STAT_NAMES:
-            stats.setdefault(name, 0)
-        stats.setdefault("lights_enabled", [0] * (cfg.n_lights + 1))
-    tri = per_light_fields(stream.triangles, cfg.n_lights)
-    for start in range(0, len(frags), _CHUNK):
-        part = frags[start:start + _CHUNK]
-        out[start:start + len(part)] = _chunk(stream, tri, part, stats, frozenset(paths))
-    return out
+    return run_fixed_stage(stream, partial(_fast_slot, frozenset(paths)), stats)
 
 
 def _count(stats, name, mask):
@@ -79,24 +71,19 @@ class _Slot:
     enabled fragments' indices.
     """
 
-    def __init__(self, cfg, tri, i, t, normals, bary, on, count, gather):
+    def __init__(self, inputs: StageInputs, i, on, count, gather):
         self.rows = np.flatnonzero(on) if gather else None
         pick = slice(None) if self.rows is None else self.rows
         self.mask = on if self.rows is None and count < len(on) else None
-        self.t = t[pick]
-        self.normals = normals[:, pick]
-        self.bary = None if bary is None else bary[:, pick]
-        self.k = tri["k"][i].take(self.t)
+        self.t = inputs.t[pick]
+        self.normals = inputs.normals[:, pick]
+        self.bary = None if inputs.bary is None else inputs.bary[:, pick]
+        self.k = inputs.tri["k"][i].take(self.t)
         self.counted = on if self.mask is not None else np.ones(len(self.t), bool)
-        self.cfg, self.tri, self.i = cfg, tri, i
-
-    def vector(self, name):
-        if self.bary is not None and name + "_vertex" in self.tri:
-            return interpolate_vector(self.cfg, self.tri[name + "_vertex"][self.i].take(self.t, axis=2), self.bary)
-        return self.tri[name][self.i].take(self.t, axis=1)
+        self.cfg, self.tri, self.i = inputs.cfg, inputs.tri, i
 
     def dot(self, name):
-        v, b = self.vector(name), self.normals
+        v, b = slot_vector(self.cfg, self.tri, name, self.i, self.t, self.bary), self.normals
         out = b[0] * v[0]
         part = b[1] * v[1]
         out += part
@@ -155,49 +142,32 @@ def _wanted(live, stats) -> bool:
     return live is None or len(live) > 0 or stats is not None
 
 
-def _chunk(stream, tri, frags, stats, paths):
-    cfg = stream.cfg
-    t = frags["triangle"].astype(np.intp)
-    palette_of = tri["palette"].take(t) if cfg.normal_source == "palette" else None
-    normals = fetch_normals(cfg, frags, stream.palette, palette_of)
-    skip = unperturbed_mask(cfg, normals) if cfg.skip_unperturbed else np.zeros(len(frags), bool)
-    normals = np.ascontiguousarray(normals.T)
-    enabled = light_enables(cfg, tri["enable"].take(t), skip)
-    tables = np.asarray(stream.power_tables, dtype=np.int64)
-    bary = np.ascontiguousarray(frags["bary"].T, dtype=np.int64) if "bary" in frags.dtype.names else None
-    acc_d = np.zeros((3, len(frags)), dtype=np.int64)
-    acc_s = np.zeros((3, len(frags)), dtype=np.int64)
+def _fast_slot(paths, inputs: StageInputs, i, acc_d, acc_s, stats, probe):
+    cfg, tables = inputs.cfg, inputs.tables
+    on = inputs.enabled[:, i]
     fast = "enabled_only" in paths
+    count = int(np.count_nonzero(on)) if fast else -1
+    if count == 0:
+        return
+    slot = _Slot(inputs, i, on, count, fast and count < _GATHER_SHARE * len(on))
+    _count(stats, "k_saturate", slot.counted & (slot.k > cfg.k_one))
     unit_k = "unit_k" in paths
     black = "black_colour" in paths
-    for i in range(cfg.n_lights):
-        on = enabled[:, i]
-        count = int(np.count_nonzero(on)) if fast else -1
-        if count == 0:
-            continue
-        slot = _Slot(cfg, tri, i, t, normals, bary, on, count, fast and count < _GATHER_SHARE * len(on))
-        _count(stats, "k_saturate", slot.counted & (slot.k > cfg.k_one))
-        if cfg.diffuse_unit:
-            live = slot.live("diffuse_color") if black else None
-            if _wanted(live, stats):
-                fd = diffuse_intensity(cfg, slot.dot("light"), slot.counted, stats)
-                slot.add_term(acc_d, fd if live is None else fd[live], "diffuse_color", live, unit_k)
-        if cfg.specular_unit:
-            live = slot.live("specular_color") if black else None
-            if _wanted(live, stats):
-                addr = power_address(cfg, slot.dot("half"), slot.counted, stats)
-                # One table: a plain 1-D gather instead of a 2-D one.
-                table_of = slot.tri["power_table"].take(slot.t) if len(tables) > 1 else 0
-                if live is not None:
-                    addr = addr[live]
-                    table_of = table_of if len(tables) == 1 else table_of[live]
-                slot.add_term(acc_s, specular_intensity(cfg, tables, table_of, addr), "specular_color", live, unit_k)
-    if stats is not None:
-        stats["fragments"] += len(frags)
-        stats["skipped_unperturbed"] += int(np.count_nonzero(skip))
-        hist = np.bincount(enabled.sum(axis=1), minlength=cfg.n_lights + 1)
-        stats["lights_enabled"] = [a + int(b) for a, b in zip(stats["lights_enabled"], hist)]
-    return combine_fixed(cfg, frags["gouraud"].T, frags["texel"].T, acc_d, acc_s, stats).T
+    if cfg.diffuse_unit:
+        live = slot.live("diffuse_color") if black else None
+        if _wanted(live, stats):
+            fd = diffuse_intensity(cfg, slot.dot("light"), slot.counted, stats)
+            slot.add_term(acc_d, fd if live is None else fd[live], "diffuse_color", live, unit_k)
+    if cfg.specular_unit:
+        live = slot.live("specular_color") if black else None
+        if _wanted(live, stats):
+            addr = power_address(cfg, slot.dot("half"), slot.counted, stats)
+            # One table: a plain 1-D gather instead of a 2-D one.
+            table_of = slot.tri["power_table"].take(slot.t) if len(tables) > 1 else 0
+            if live is not None:
+                addr = addr[live]
+                table_of = table_of if len(tables) == 1 else table_of[live]
+            slot.add_term(acc_s, specular_intensity(cfg, tables, table_of, addr), "specular_color", live, unit_k)
 
 
 # --- what the shortcuts save ------------------------------------------------------------------
@@ -223,10 +193,6 @@ def fragments_per_triangle(stream: FragmentStream, skipped=None):
     return total - passed, passed
 
 
-def _slot_enables(cfg, triangles):
-    return ((triangles["enable"][:, None].astype(np.int64) >> np.arange(cfg.n_lights)) & 1) == 1
-
-
 def fast_path_work(stream: FragmentStream, counts=None) -> dict:
     """Fragment-light operations (one unit, one light, one fragment) of the specification,
     and how many of them each shortcut of :func:`fragment_stage_fast` leaves out
@@ -236,7 +202,7 @@ def fast_path_work(stream: FragmentStream, counts=None) -> dict:
     blending, passed = counts if counts is not None else fragments_per_triangle(stream)
     units = [name for name, present in (("diffuse_color", cfg.diffuse_unit), ("specular_color", cfg.specular_unit))
              if present]
-    evaluated = _slot_enables(cfg, tri) * blending[:, None]            # (T, n) per unit
+    evaluated = enabled_slots(cfg, tri["enable"]) * blending[:, None]            # (T, n) per unit
     total = int(blending.sum() + passed.sum()) * cfg.n_lights * len(units)
     unit_k = int((evaluated * (tri["k"] >= cfg.k_one)).sum()) * len(units)
     black = sum(int((evaluated * ~np.any(tri[name] != 0, axis=-1)).sum()) for name in units)

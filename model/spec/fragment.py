@@ -15,6 +15,8 @@ of every value and the error each stage adds.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from gbump.model.config import EngineConfig
@@ -24,8 +26,8 @@ from gbump.model.spec.records import FloatFragmentStream, FragmentStream, check_
 __all__ = [
     "fragment_stage_fixed", "fragment_stage_float", "fetch_normals", "raw_dot",
     "diffuse_intensity", "power_address", "specular_intensity", "modulate_k",
-    "combine_fixed", "unperturbed_mask", "dot_value", "light_enables", "interpolate_vector",
-    "per_light_fields", "STAT_NAMES",
+    "combine_fixed", "unperturbed_mask", "dot_value", "enabled_slots", "light_enables", "interpolate_vector",
+    "slot_vector", "per_light_fields", "StageInputs", "stage_inputs", "StageProbe", "run_fixed_stage", "STAT_NAMES",
 ]
 
 # Counters of the events the fixed stage can report (coverage for the testbenches).
@@ -121,12 +123,6 @@ def modulate_k(cfg: EngineConfig, intensity, k, counted=None, stats=None):
     return round_shift(intensity * np.minimum(k, cfg.k_one), cfg.k_bits - 1)
 
 
-def light_enables(cfg: EngineConfig, enable_bits, skip):
-    """(N, n) booleans: slot i enabled for the fragment's triangle and the fragment not skipped."""
-    slots = (np.asarray(enable_bits, dtype=np.int64)[:, None] >> np.arange(cfg.n_lights)) & 1
-    return (slots == 1) & ~skip[:, None]
-
-
 def combine_fixed(cfg: EngineConfig, gouraud, texel, acc_d, acc_s, stats=None):
     """The blend of both sums with the Gouraud colour and the texel, with final saturation."""
     f, cmax, cb = cfg.intensity_frac_bits, cfg.color_max, cfg.color_bits
@@ -153,24 +149,14 @@ def _count(stats, name, mask):
 
 # --- the whole stage -------------------------------------------------------------------------
 
-def fragment_stage_fixed(stream: FragmentStream, stats: dict | None = None):
-    """Colours (N, 3) uint16 of every fragment of ``stream``, exactly as the RTL computes them.
+def enabled_slots(cfg: EngineConfig, enable_bits):
+    """(N, n) booleans: bit i of each ``enable`` field, light slot i enabled."""
+    return ((np.asarray(enable_bits, dtype=np.int64)[:, None] >> np.arange(cfg.n_lights)) & 1) == 1
 
-    ``stats``, if given, is a dict that receives event counts (see ``STAT_NAMES``)
-    and ``lights_enabled``, a histogram of enabled light slots per fragment.
-    """
-    check_stream(stream)
-    frags = stream.fragments
-    out = np.empty((len(frags), 3), dtype=np.uint16)
-    if stats is not None:
-        for name in STAT_NAMES:
-            stats.setdefault(name, 0)
-        stats.setdefault("lights_enabled", [0] * (stream.cfg.n_lights + 1))
-    tri = per_light_fields(stream.triangles, stream.cfg.n_lights)
-    for start in range(0, len(frags), _CHUNK):
-        part = frags[start:start + _CHUNK]
-        out[start:start + len(part)] = _fixed_chunk(stream, tri, part, stats)
-    return out
+
+def light_enables(cfg: EngineConfig, enable_bits, skip):
+    """(N, n) booleans: slot i enabled for the fragment's triangle and the fragment not skipped."""
+    return enabled_slots(cfg, enable_bits) & ~skip[:, None]
 
 
 def per_light_fields(triangles, n):
@@ -200,44 +186,147 @@ def interpolate_vector(cfg: EngineConfig, vertex_vectors, bary):
     return (acc + (1 << (cfg.interp_frac_bits - 1))) >> cfg.interp_frac_bits
 
 
-def _vector(cfg, tri, name, i, t, bary):
-    """Light slot i's L or H for every fragment: the triangle's, or interpolated."""
+def slot_vector(cfg: EngineConfig, tri, name, i, t, bary):
+    """Light slot i's L or H (3, N) for fragments of triangles ``t``: the triangle's, or
+    interpolated by the fragments' ``bary`` weights."""
     if bary is not None and name + "_vertex" in tri:
         return interpolate_vector(cfg, tri[name + "_vertex"][i].take(t, axis=2), bary)
     return tri[name][i].take(t, axis=1)
 
 
-def _fixed_chunk(stream, tri, frags, stats):
+@dataclass
+class StageInputs:
+    """What the light slots of one chunk of fragments read, each built once.
+
+    ``tri`` are the per-light triangle fields (:func:`per_light_fields`) and
+    ``tables`` the power tables, both once per stream; per fragment of the
+    chunk: ``t`` its triangle, ``normals`` (3, N) its bump normal codes,
+    ``skip`` whether ``skip_unperturbed`` passes it unlit, ``enabled`` (N, n)
+    its light slots that blend, ``table_of`` its power table, ``bary`` (3, N)
+    its weights (None without interpolated vectors).
+    """
+
+    cfg: EngineConfig
+    tri: dict
+    tables: np.ndarray
+    t: np.ndarray
+    normals: np.ndarray
+    skip: np.ndarray
+    enabled: np.ndarray
+    table_of: np.ndarray
+    bary: np.ndarray | None
+
+
+def stage_inputs(stream: FragmentStream, tri: dict, tables, frags) -> StageInputs:
+    """:class:`StageInputs` of the fragments ``frags`` of ``stream``."""
     cfg = stream.cfg
     t = frags["triangle"].astype(np.intp)
     palette_of = tri["palette"].take(t) if cfg.normal_source == "palette" else None
     normals = fetch_normals(cfg, frags, stream.palette, palette_of)
     skip = unperturbed_mask(cfg, normals) if cfg.skip_unperturbed else np.zeros(len(frags), bool)
-    normals = np.ascontiguousarray(normals.T)
-    enabled = light_enables(cfg, tri["enable"].take(t), skip)
-    tables = np.asarray(stream.power_tables, dtype=np.int64)
-    table_of = tri["power_table"].take(t)
     bary = np.ascontiguousarray(frags["bary"].T, dtype=np.int64) if "bary" in frags.dtype.names else None
-    acc_d = np.zeros((3, len(frags)), dtype=np.int64)
-    acc_s = np.zeros((3, len(frags)), dtype=np.int64)
-    for i in range(cfg.n_lights):
-        on = enabled[:, i]
-        k = tri["k"][i].take(t)
-        _count(stats, "k_saturate", on & (k > cfg.k_one))
-        if cfg.diffuse_unit:
-            dot = _dot3(normals, _vector(cfg, tri, "light", i, t, bary))
-            fd = diffuse_intensity(cfg, dot, on, stats)
-            acc_d += (modulate_k(cfg, fd, k) * on) * tri["diffuse_color"][i].take(t, axis=1)
-        if cfg.specular_unit:
-            dot = _dot3(normals, _vector(cfg, tri, "half", i, t, bary))
-            fs = specular_intensity(cfg, tables, table_of, power_address(cfg, dot, on, stats))
-            acc_s += (modulate_k(cfg, fs, k) * on) * tri["specular_color"][i].take(t, axis=1)
+    return StageInputs(cfg, tri, tables, t, np.ascontiguousarray(normals.T), skip,
+                       light_enables(cfg, tri["enable"].take(t), skip), tri["power_table"].take(t), bary)
+
+
+class StageProbe:
+    """What the driver shows of the stage, for checks that watch it run (width audit, coverage).
+
+    :meth:`chunk` receives each chunk's :class:`StageInputs` and fragments;
+    :meth:`see` each named signal (names as in ``docs/numerics.md``) of
+    every light slot, ``where`` masking the fragments (last axis) that
+    slot evaluates. This one watches nothing.
+    """
+
+    def chunk(self, inputs: StageInputs, frags):
+        pass
+
+    def see(self, name: str, values, where=None):
+        pass
+
+
+def run_fixed_stage(stream: FragmentStream, evaluate_slot, stats: dict | None = None,
+                    probe: StageProbe | None = None):
+    """The one driver of the fixed stage: colours (N, 3) uint16 of every fragment of ``stream``.
+
+    Per chunk of fragments it builds the :class:`StageInputs`, lets
+    ``evaluate_slot(inputs, i, acc_d, acc_s, stats, probe)`` add light slot
+    i's diffuse and specular terms to the (3, N) sums, and blends. ``stats``,
+    if given, receives the event counts (:data:`STAT_NAMES`),
+    ``lights_enabled``, a histogram of enabled light slots per fragment, and
+    ``slots_enabled``, the fragments each light slot blends.
+    """
+    check_stream(stream)
+    cfg, frags = stream.cfg, stream.fragments
+    probe = probe or _NO_PROBE
+    out = np.empty((len(frags), 3), dtype=np.uint16)
     if stats is not None:
-        stats["fragments"] += len(frags)
-        stats["skipped_unperturbed"] += int(np.count_nonzero(skip))
-        hist = np.bincount(enabled.sum(axis=1), minlength=cfg.n_lights + 1)
-        stats["lights_enabled"] = [a + int(b) for a, b in zip(stats["lights_enabled"], hist)]
-    return combine_fixed(cfg, frags["gouraud"].T, frags["texel"].T, acc_d, acc_s, stats).T
+        for name in STAT_NAMES:
+            stats.setdefault(name, 0)
+        stats.setdefault("lights_enabled", [0] * (cfg.n_lights + 1))
+        stats.setdefault("slots_enabled", [0] * cfg.n_lights)
+    tri = per_light_fields(stream.triangles, cfg.n_lights)
+    tables = np.asarray(stream.power_tables, dtype=np.int64)
+    for start in range(0, len(frags), _CHUNK):
+        part = frags[start:start + _CHUNK]
+        inputs = stage_inputs(stream, tri, tables, part)
+        probe.chunk(inputs, part)
+        acc_d = np.zeros((3, len(part)), dtype=np.int64)
+        acc_s = np.zeros((3, len(part)), dtype=np.int64)
+        for i in range(cfg.n_lights):
+            evaluate_slot(inputs, i, acc_d, acc_s, stats, probe)
+        probe.see("acc_d", acc_d)
+        probe.see("acc_s", acc_s)
+        if stats is not None:
+            stats["fragments"] += len(part)
+            stats["skipped_unperturbed"] += int(np.count_nonzero(inputs.skip))
+            hist = np.bincount(inputs.enabled.sum(axis=1), minlength=cfg.n_lights + 1)
+            stats["lights_enabled"] = [a + int(b) for a, b in zip(stats["lights_enabled"], hist)]
+            slots = inputs.enabled.sum(axis=0)
+            stats["slots_enabled"] = [a + int(b) for a, b in zip(stats["slots_enabled"], slots)]
+        out[start:start + len(part)] = combine_fixed(cfg, part["gouraud"].T, part["texel"].T, acc_d, acc_s, stats).T
+    return out
+
+
+_NO_PROBE = StageProbe()
+
+
+def fragment_stage_fixed(stream: FragmentStream, stats: dict | None = None, probe: StageProbe | None = None):
+    """Colours (N, 3) uint16 of every fragment of ``stream``, exactly as the RTL computes them.
+
+    Every light slot is evaluated on every fragment and the disabled ones are
+    masked: the plain reading of the equation. ``stats`` and ``probe``: see
+    :func:`run_fixed_stage`.
+    """
+    return run_fixed_stage(stream, _specification_slot, stats, probe)
+
+
+def _specification_slot(inputs: StageInputs, i, acc_d, acc_s, stats, probe):
+    cfg, tri, t = inputs.cfg, inputs.tri, inputs.t
+    on = inputs.enabled[:, i]
+    k = tri["k"][i].take(t)
+    _count(stats, "k_saturate", on & (k > cfg.k_one))
+    probe.see("k", k, on)
+    if cfg.diffuse_unit:
+        dot = _dot3(inputs.normals, slot_vector(cfg, tri, "light", i, t, inputs.bary))
+        fd = diffuse_intensity(cfg, dot, on, stats)
+        _add_term(cfg, acc_d, "diffuse", dot, fd, k, on, tri["diffuse_color"][i].take(t, axis=1), probe)
+    if cfg.specular_unit:
+        dot = _dot3(inputs.normals, slot_vector(cfg, tri, "half", i, t, inputs.bary))
+        addr = power_address(cfg, dot, on, stats)
+        probe.see("power address", addr, on)
+        fs = specular_intensity(cfg, inputs.tables, inputs.table_of, addr)
+        _add_term(cfg, acc_s, "specular", dot, fs, k, on, tri["specular_color"][i].take(t, axis=1), probe)
+
+
+def _add_term(cfg, acc, unit, dot, intensity, k, on, colour, probe):
+    """``acc += (I·k)·colour`` on the enabled fragments, each signal shown to the probe."""
+    modulated = modulate_k(cfg, intensity, k)
+    term = (modulated * on) * colour
+    for name, values in ((f"P ({unit})", dot), (f"f{unit[0]}", intensity), (f"f{unit[0]}·k", modulated),
+                         (f"term ({unit})", term)):
+        probe.see(name, values, on)
+    acc += term
 
 
 # --- float64 -----------------------------------------------------------------------------------

@@ -139,7 +139,7 @@ def _run(engine, stream, stalls, expected=None, stats=None):
         stats = {}
         expected = fragment_stage_fixed(stream, stats)
     result = engine.run(stream, stalls=stalls or StallPattern())
-    return expected, result, measure_coverage(stream, stats, result)
+    return expected, result, measure_coverage(stream.cfg, stats, result)
 
 
 def cosim_stream(engine, stream: FragmentStream, stalls: StallPattern | None = None) -> CosimReport:

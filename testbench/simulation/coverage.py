@@ -18,7 +18,9 @@ The bins of one configuration (units and modes it lacks have no bins):
 
 The arithmetic bins count the fragment stage's events on the very stream the
 RTL ran, from the model (the RTL has no port that shows them; a run whose
-images are equal computed them alike). The protocol bins are the engine's
+images are equal computed them alike), as the stage's driver counts them
+while it computes the colours (``slots_enabled``, ``lights_enabled`` and
+the events of its ``stats``). The protocol bins are the engine's
 own counters.
 """
 
@@ -27,8 +29,6 @@ from __future__ import annotations
 import numpy as np
 
 from gbump.model.config import EngineConfig
-from gbump.model.spec.fragment import fetch_normals, light_enables, unperturbed_mask
-from gbump.model.spec.records import FragmentStream
 
 from gbump.testbench.simulation.protocol import EngineResult
 
@@ -62,20 +62,13 @@ def coverage_bins(cfg: EngineConfig) -> list[str]:
     return bins
 
 
-def measure_coverage(stream: FragmentStream, stage_stats: dict, result: EngineResult) -> dict:
-    """The bin counts of one run: ``stage_stats`` from ``fragment_stage_fixed(stream, stats)``."""
-    cfg = stream.cfg
+def measure_coverage(cfg: EngineConfig, stage_stats: dict, result: EngineResult) -> dict:
+    """The bin counts of one run: ``stage_stats`` from ``fragment_stage_fixed(stream, stats)``
+    (or the fast stage's, which are the same), ``result`` the engine's."""
     counts = dict.fromkeys(coverage_bins(cfg), 0)
     for k, fragments in enumerate(stage_stats["lights_enabled"]):
         counts[f"lights_used_{k}"] = int(fragments)
-    frags = stream.fragments
-    t = frags["triangle"].astype(np.intp)
-    skip = np.zeros(len(frags), bool)
-    if cfg.skip_unperturbed:
-        palette_of = stream.triangles["palette"][t] if cfg.normal_source == "palette" else None
-        skip = unperturbed_mask(cfg, fetch_normals(cfg, frags, stream.palette, palette_of))
-    per_slot = light_enables(cfg, stream.triangles["enable"][t], skip).sum(axis=0)
-    for i, fragments in enumerate(per_slot):
+    for i, fragments in enumerate(stage_stats["slots_enabled"]):
         counts[f"slot_{i}_enabled"] = int(fragments)
     for name in counts:
         if name in _ARITHMETIC or name == "skipped_unperturbed":
