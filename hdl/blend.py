@@ -2,24 +2,26 @@
 
 from __future__ import annotations
 
-from amaranth.hdl import Cat, Module, Mux, Signal, signed, unsigned
+from functools import cache
+
+from amaranth.hdl import Cat, Fragment, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from gbump.hdl import stages
 from gbump.hdl.layouts import VECTOR_OF, color_layout, interpolated_vectors, op_layout, rgb_layout, vector_layout
-from gbump.hdl.rtl_config import rtl_config
+from gbump.model.config import require_config
 
-__all__ = ["BlendingUnit", "LATENCY", "blend_latency"]
-
-# Register stages from an op's transfer into the unit to its colour on ``color``,
-# with constant vectors; interpolated ones add the stage in front (blend_latency).
-LATENCY = 6
+__all__ = ["BlendingUnit", "blend_latency"]
 
 
+@cache
 def blend_latency(cfg) -> int:
-    """The unit's register stages for ``cfg``: :data:`LATENCY`, one more when it interpolates."""
-    return LATENCY + bool(interpolated_vectors(cfg))
+    """Cycles from an op's transfer into the unit of ``cfg`` to its colour on ``color``:
+    the register stages an op passes, counted on an elaboration of the unit."""
+    unit = BlendingUnit(cfg)
+    Fragment.get(unit, None)
+    return unit._stage_count
 
 
 class BlendingUnit(wiring.Component):
@@ -63,7 +65,7 @@ class BlendingUnit(wiring.Component):
     """
 
     def __init__(self, cfg):
-        self._cfg = cfg = rtl_config(cfg, "BlendingUnit")
+        self._cfg = cfg = require_config(cfg, "BlendingUnit")
         members = {
             "ops": In(stream.Signature(op_layout(cfg))),
             "color": Out(stream.Signature(color_layout(cfg))),
@@ -83,7 +85,8 @@ class BlendingUnit(wiring.Component):
 
     @property
     def latency(self) -> int:
-        """Cycles from an op's transfer to its fragment's colour on ``color`` (its last op)."""
+        """Cycles from an op's transfer to its fragment's colour on ``color`` (its last op):
+        :func:`blend_latency`."""
         return blend_latency(self._cfg)
 
     def elaborate(self, platform):
@@ -102,7 +105,7 @@ class BlendingUnit(wiring.Component):
         carried = {"valid": 1, "first": 1, "last": 1, "gouraud": rgb, "texel": rgb,
                    **{f"{unit}_color": rgb for unit in units}}
 
-        registers = []
+        registers = []  # every register stage an op passes, in order; `color` is the last
 
         def register(name, fields, values):
             # A pipeline register: every field loads on `advance`, and only then.
@@ -169,7 +172,9 @@ class BlendingUnit(wiring.Component):
                 colour = stages.final_colour(cfg, s5.lit[c], s5.texel[c], sum_of(s5, "specular", c))
                 m.d.sync += self.color.p[name].eq(colour)
 
-        m.d.comb += self.busy.eq(Cat(*(reg.valid for reg in registers), self.color.valid).any())
+        registers.append(self.color)
+        self._stage_count = len(registers)
+        m.d.comb += self.busy.eq(Cat(*(reg.valid for reg in registers)).any())
         return m
 
 

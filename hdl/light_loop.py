@@ -7,7 +7,7 @@ from amaranth.lib import stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from gbump.hdl.layouts import VECTOR_OF, normal_fragment_layout, op_layout, state_layout, vector_field
-from gbump.hdl.rtl_config import rtl_config
+from gbump.model.config import require_config
 
 __all__ = ["LightLoop"]
 
@@ -38,7 +38,7 @@ class LightLoop(wiring.Component):
     """
 
     def __init__(self, cfg):
-        self._cfg = rtl_config(cfg, "LightLoop")
+        self._cfg = require_config(cfg, "LightLoop")
         super().__init__({
             "state": In(stream.Signature(state_layout(cfg))),
             "frag": In(stream.Signature(normal_fragment_layout(cfg))),

@@ -8,7 +8,7 @@ from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
 from gbump.hdl.layouts import fragment_layout, normal_fragment_layout, vector_layout
-from gbump.hdl.rtl_config import rtl_config
+from gbump.model.config import require_config
 
 __all__ = ["BumpPalette"]
 
@@ -40,7 +40,7 @@ class BumpPalette(wiring.Component):
     """
 
     def __init__(self, cfg):
-        cfg = rtl_config(cfg, "BumpPalette")
+        cfg = require_config(cfg, "BumpPalette")
         if cfg.normal_source != "palette":
             raise ValueError(
                 f"BumpPalette needs EngineConfig.normal_source = 'palette', not {cfg.normal_source!r}")

@@ -7,7 +7,7 @@ from amaranth.lib import wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
-from gbump.hdl.rtl_config import rtl_config
+from gbump.model.config import require_config
 
 __all__ = ["PowerTable"]
 
@@ -37,7 +37,7 @@ class PowerTable(wiring.Component):
     """
 
     def __init__(self, cfg):
-        cfg = rtl_config(cfg, "PowerTable")
+        cfg = require_config(cfg, "PowerTable")
         if not cfg.specular_unit:
             raise ValueError("PowerTable needs EngineConfig.specular_unit = True: the table belongs to that unit")
         self._cfg = cfg

@@ -11,8 +11,8 @@ from gbump.hdl.layouts import color_layout, fragment_layout, state_layout, vecto
 from gbump.hdl.light_loop import LightLoop
 from gbump.hdl.palette import BumpPalette
 from gbump.hdl.power_table import PowerTable
-from gbump.hdl.rtl_config import rtl_config
 from gbump.hdl.skid_buffer import SkidBuffer
+from gbump.model.config import require_config
 
 __all__ = ["FragmentPipeline", "pipeline_signature", "fragment_latency"]
 
@@ -29,7 +29,7 @@ def fragment_latency(cfg) -> int:
 
 def pipeline_signature(cfg) -> wiring.Signature:
     """The ports of :class:`FragmentPipeline` for ``cfg``: what the Verilog top's ports are made of."""
-    cfg = rtl_config(cfg, "FragmentPipeline")
+    cfg = require_config(cfg, "FragmentPipeline")
     members = {
         "state": In(stream.Signature(state_layout(cfg))),
         "frag": In(stream.Signature(fragment_layout(cfg))),
@@ -79,7 +79,7 @@ class FragmentPipeline(wiring.Component):
     """
 
     def __init__(self, cfg):
-        self._cfg = rtl_config(cfg, "FragmentPipeline")
+        self._cfg = require_config(cfg, "FragmentPipeline")
         super().__init__(pipeline_signature(cfg))
 
     @property

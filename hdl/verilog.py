@@ -13,8 +13,8 @@ from amaranth.lib import data, wiring
 from gbump.hdl.layouts import leaf_fields
 from gbump.model.errors import ToolError, limit_reached
 from gbump.model.files import output_folder, write_json, write_text
-from gbump.hdl.rtl_config import rtl_config
 from gbump.hdl.top import FragmentPipeline, fragment_latency, pipeline_signature
+from gbump.model.config import require_config
 
 __all__ = ["MODULE_NAME", "LINT_WAIVERS", "generate_verilog", "port_description"]
 
@@ -27,7 +27,7 @@ LINT_WAIVERS = ("DECLFILENAME", "PROCASSINIT", "UNUSEDSIGNAL", "WIDTHEXPAND")
 
 def generate_verilog(cfg, out_dir) -> list[Path]:
     """Write ``gbump_fragment_pipeline.v`` and ``ports.json`` into ``out_dir``; return their paths."""
-    rtl_config(cfg, "FragmentPipeline")  # before the component exists: a refused one would warn unused
+    require_config(cfg, "FragmentPipeline")  # before the component exists: a refused one would warn unused
     top = FragmentPipeline(cfg)
     # No source locations: the output depends on the configuration only, not on the checkout.
     text = _convert(top)

@@ -16,7 +16,7 @@ from pathlib import Path
 from gbump.model.errors import ConfigError
 from gbump.model.files import input_file, write_text
 
-__all__ = ["EngineConfig", "NORMAL_SOURCES", "PIPELINE_ORDERS", "VECTOR_MODES"]
+__all__ = ["EngineConfig", "require_config", "NORMAL_SOURCES", "PIPELINE_ORDERS", "VECTOR_MODES"]
 
 NORMAL_SOURCES = ("palette", "direct")
 PIPELINE_ORDERS = ("diffuse-texture-specular", "texture-blend")
@@ -231,6 +231,14 @@ class EngineConfig:
     @classmethod
     def field_docs(cls) -> dict[str, str]:
         return {f.name: f.metadata["doc"] for f in dataclasses.fields(cls)}
+
+
+def require_config(cfg, owner: str) -> EngineConfig:
+    """``cfg``, if it is an :class:`EngineConfig` (every one of them builds); else a ``TypeError``
+    naming ``owner``, the block or engine that was given it."""
+    if not isinstance(cfg, EngineConfig):
+        raise TypeError(f"{owner} needs an EngineConfig, not {cfg!r}")
+    return cfg
 
 
 class _FieldError(ConfigError):

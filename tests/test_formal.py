@@ -1,9 +1,10 @@
 """Bounded proofs on the blending unit and the light-loop controller, and that they can fail."""
 
+import pytest
 from amaranth.hdl import Module, Signal
 from amaranth.lib import wiring
 
-from gbump.hdl.blend import BlendingUnit
+from gbump.hdl.blend import BlendingUnit, blend_latency
 from gbump.hdl.light_loop import LightLoop
 from gbump.model.config import EngineConfig
 from gbump.testbench.formal.blend_props import BlendProperties
@@ -14,14 +15,22 @@ from gbump.testbench.formal.run import prove
 # saturation, which these widths exercise as well as wide ones, at a fraction of the cost.
 SMALL = EngineConfig(n_lights=2, normal_bits=4, vector_bits=4, intensity_frac_bits=4, power_addr_bits=2,
                      power_data_bits=3, k_bits=2, color_bits=4, palette_index_bits=1, normal_source="direct")
-DEPTH = 10  # the blending unit's six stages and four cycles more
+# The same with both vectors interpolated: one stage more, weights of the fewest fraction bits.
+INTERPOLATED = SMALL.replace(light_vector="interpolated", half_vector="interpolated", interp_frac_bits=8)
 LOOP_DEPTH = 9  # four fragments of two lights each through the light loop, and one more
 
 
-def test_blending_unit_saturates_keeps_stream_rules_and_counts(tmp_path):
-    result = prove(BlendProperties(SMALL), "blend", tmp_path, depth=DEPTH)
+def blend_depth(cfg) -> int:
+    """The blending unit's stages and four cycles more: a fragment through, and the next ones behind it."""
+    return blend_latency(cfg) + 4
+
+
+@pytest.mark.parametrize("cfg", [SMALL, INTERPOLATED], ids=["constant", "interpolated"])
+def test_blending_unit_saturates_keeps_stream_rules_and_counts(tmp_path, cfg):
+    depth = blend_depth(cfg)
+    result = prove(BlendProperties(cfg), "blend", tmp_path, depth=depth)
     assert result.passed, result.message()
-    assert result.message() == f"blend: proved to depth {DEPTH}"
+    assert result.message() == f"blend: proved to depth {depth}"
 
 
 def test_light_loop_sequences_every_enabled_light_once_in_order(tmp_path):
@@ -83,6 +92,6 @@ def test_a_broken_stream_rule_fails_with_a_counterexample_trace(tmp_path):
 
 
 def test_a_wrapping_colour_fails_the_saturation_proof(tmp_path):
-    result = prove(BlendProperties(SMALL, _Wrapping(SMALL)), "blend", tmp_path, depth=DEPTH)
+    result = prove(BlendProperties(SMALL, _Wrapping(SMALL)), "blend", tmp_path, depth=blend_depth(SMALL))
     assert not result.passed
     assert result.trace is not None and result.trace.is_file()

@@ -41,8 +41,9 @@ def test_table_and_gate_column(capsys):
     assert gate_column(cfg, synthesize=False) == "-"
     rows = [("s", name, {"psnr_db": 30.0, "mean_abs_lsb": 1.0, "max_abs_lsb": 9.0, "flat_triangles": 0.5})
             for name in VARIANTS]
-    table = format_table(rows, {name: "RTL pending" for name in VARIANTS})
-    assert table.count("| s |") == 3 and "50.0 %" in table and "RTL pending" in table
+    table = format_table(rows, {"constant": 1000.0, "interpolated H": 1500.0, "interpolated L and H": "-"})
+    assert table.count("| s |") == 3 and "50.0 %" in table
+    assert "| interpolated H | 1,500 | × 1.50 |" in table and "| interpolated L and H | - | - |" in table
     assert main(["--scenes", "flat-artifact", "--size", "24x18"]) == 0
     out = capsys.readouterr().out
     assert out.count("| flat-artifact |") == 3

@@ -18,7 +18,7 @@ from amaranth.hdl import Cat, signed, unsigned
 
 from gbump.__main__ import main
 from gbump.hdl import stages
-from gbump.hdl.blend import LATENCY, BlendingUnit, blend_latency
+from gbump.hdl.blend import BlendingUnit, blend_latency
 from gbump.hdl.layouts import interpolated_vectors
 from gbump.hdl.light_loop import LightLoop
 from gbump.hdl.palette import BumpPalette
@@ -161,7 +161,7 @@ def test_one_light_per_clock_and_the_documented_latency():
     busy = int(np.sum(np.maximum(lights, 1)) * per_triangle)
     # The interpolation is one register stage in front of the blending unit's six.
     assert fragment_latency(cfg) == fragment_latency(SMALL) + 1 == 10
-    assert blend_latency(cfg) == LATENCY + 1
+    assert blend_latency(cfg) == blend_latency(SMALL) + 1 == 7
     # Both tables loaded side by side, then one op per cycle with no bubble, then the latency.
     assert result.counters["load_cycles"] == cfg.power_entries
     assert result.cycles == cfg.power_entries + busy + fragment_latency(cfg)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from amaranth.hdl import Module
 
-from gbump.hdl.blend import LATENCY, BlendingUnit
+from gbump.hdl.blend import BlendingUnit
 from gbump.hdl.layouts import color_layout, normal_fragment_layout, op_layout, state_layout
 from gbump.hdl.light_loop import LightLoop
 from gbump.hdl.palette import BumpPalette
@@ -282,5 +282,7 @@ def test_blending_unit_latency_and_one_op_per_cycle():
         await receive(ctx, blend.color, count, cycles=out["cycles"])
 
     simulate(m, producer, consumer)
-    # The first op is offered in cycle 0 and transfers then; its colour is valid LATENCY cycles later.
-    assert out["cycles"] == list(range(LATENCY, LATENCY + count))
+    # The first op is offered in cycle 0 and transfers then; its colour is valid `latency` cycles later,
+    # the count of the unit's own registers: six of them.
+    assert blend.latency == 6
+    assert out["cycles"] == list(range(blend.latency, blend.latency + count))

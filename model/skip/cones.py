@@ -24,7 +24,7 @@ from gbump.model.config import EngineConfig
 from gbump.model.spec.fixedpoint import decode_signed
 from gbump.model.spec.fragment import enabled_slots
 
-__all__ = ["tile_cones", "triangle_cones", "cull_lights", "half_intensity_lsb", "CullReport"]
+__all__ = ["tile_cones", "triangle_cones", "cull_lights", "half_intensity_lsb"]
 
 # Float rounding in the bound is covered by this relative margin.
 _MARGIN = 1e-9
@@ -89,10 +89,6 @@ def triangle_cones(tile_cos, tile_len, uv_min, uv_max, map_size, tile: int, reac
     return cos, length
 
 
-class CullReport(dict):
-    """Counts of what ``cull_lights`` disabled: ``light_slots_disabled`` and ``triangles_touched``."""
-
-
 def _max_dot(vectors, cos_theta, norm_max, slack):
     """Upper bound of B·V over the cone, per (triangle, light)."""
     length = np.sqrt(vectors[..., 0] ** 2 + vectors[..., 1] ** 2 + vectors[..., 2] ** 2)
@@ -109,7 +105,8 @@ def _max_dot(vectors, cos_theta, norm_max, slack):
 def cull_lights(cfg: EngineConfig, triangles, power_tables, cos_theta, norm_max, slack: float = 0.0):
     """Bump states with the light slots that add exactly nothing disabled.
 
-    Returns ``(new_triangles, CullReport)``; the input array is not changed.
+    Returns the new triangles (the input array is not changed) and the counts of
+    what was disabled, ``light_slots_disabled`` and ``triangles_touched``.
     ``slack`` is the largest distance between a normal of the cone and the code
     the fragment stage will see (0 when the cone was measured on codes): a
     number, or a (T, 1) array of one per triangle.
@@ -140,6 +137,5 @@ def cull_lights(cfg: EngineConfig, triangles, power_tables, cos_theta, norm_max,
     disable = enabled & (dead_k | (diffuse_zero & specular_zero))
     bits = (disable.astype(np.int64) << np.arange(n)).sum(axis=1)
     tri["enable"] = tri["enable"] & ~bits.astype(tri["enable"].dtype)
-    report = CullReport(light_slots_disabled=int(disable.sum()),
-                        triangles_touched=int(np.count_nonzero(bits)))
+    report = {"light_slots_disabled": int(disable.sum()), "triangles_touched": int(np.count_nonzero(bits))}
     return tri, report

@@ -26,11 +26,11 @@ triangles dropped before any per-fragment work.
 
 from __future__ import annotations
 
-import weakref
 from dataclasses import dataclass
 
 import numpy as np
 
+from gbump.model.cache import digest
 from gbump.model.spec.bounds import fragment_error_bound
 from gbump.model.spec.fast_stage import fast_path_work, fragments_per_triangle
 from gbump.model.spec.fixedpoint import decode_signed, signed_code
@@ -43,7 +43,8 @@ __all__ = ["TILE", "cone_tile", "MapCones", "map_cones", "triangle_footprints", 
 
 TILE = 16  # texels per side of a cone tile, at most
 
-_CONES: dict = {}  # id(prepared scene) -> {object: MapCones}, dropped with the scene
+_CONES: dict = {}  # content digest of a map's normals -> MapCones; the most recently used last
+_CONES_KEPT = 16
 
 
 def cone_tile(rows: int, cols: int, limit: int = TILE) -> int:
@@ -73,15 +74,22 @@ class MapCones:
 def map_cones(prepared, k: int) -> MapCones:
     """The cones of object ``k``'s bump map, as the fragment stage sees its normals.
 
-    They depend on the prepared scene only, so each is made once per prepared scene.
+    They depend only on what :func:`_map_cones` reads, so they are kept by the
+    digest of that: the same map in another scene or frame is not measured again.
     """
-    cache = _CONES.get(id(prepared))
-    if cache is None:
-        cache = _CONES[id(prepared)] = {}
-        weakref.finalize(prepared, _CONES.pop, id(prepared), None)
-    if k not in cache:
-        cache[k] = _map_cones(prepared, k)
-    return cache[k]
+    cfg, bump = prepared.cfg, prepared.bump_maps[k]
+    palette = ("direct",)
+    if prepared.palettes is not None:
+        palette = (np.asarray(prepared.palettes[prepared.palette_of[k]].codes), np.asarray(prepared.palette_indices[k]))
+    key = digest(cfg.normal_bits, cfg.skip_unperturbed, np.asarray(bump.values), bump.filter, tuple(bump.repeat),
+                 *palette)
+    cones = _CONES.pop(key, None)
+    if cones is None:
+        cones = _map_cones(prepared, k)
+    _CONES[key] = cones
+    while len(_CONES) > _CONES_KEPT:
+        del _CONES[next(iter(_CONES))]
+    return cones
 
 
 def _map_cones(prepared, k: int) -> MapCones:

@@ -8,8 +8,7 @@ interpolated L and H (``half_vector`` / ``light_vector = "interpolated"``) —
 and reports each one's error against the ``ideal`` rendering, the share of
 flat-shaded triangles (``gbump.model.gallery.figures``), and, with ``--gates``, the
 gate equivalents of the RTL that configuration generates (the headline of
-``gbump gates --config FILE``: flattened, memories as RAM; "RTL pending" if
-the RTL does not build the configuration). Prints the two markdown tables of
+``gbump gates --config FILE``: flattened, memories as RAM). Prints the two markdown tables of
 ``docs/benchmarks.md``, "Future work: interpolated vectors".
 """
 
@@ -35,7 +34,6 @@ VARIANTS = {
     "interpolated L and H": {"half_vector": "interpolated", "light_vector": "interpolated"},
 }
 FIGURE_SCENES = tuple(name for name in BUILTIN_SCENES if name != "bench-torus")
-RTL_PENDING = "RTL pending"
 
 
 def variant_configs(base: EngineConfig) -> dict:
@@ -54,13 +52,7 @@ def measure(scene_name: str, cfg: EngineConfig, size) -> dict:
 
 
 def gate_column(cfg: EngineConfig, synthesize: bool):
-    """The gate equivalents of ``cfg``'s RTL (a number), "RTL pending" if the RTL rejects it, "-" without synthesis."""
-    from gbump.hdl.rtl_config import rtl_config
-
-    try:
-        rtl_config(cfg, "FragmentPipeline")
-    except ValueError:  # a ConfigError: the RTL does not build this configuration
-        return RTL_PENDING
+    """The gate equivalents of ``cfg``'s RTL (a number), "-" without synthesis."""
     if not synthesize:
         return "-"
     from gbump.testbench.gates.estimate import gate_report
@@ -102,7 +94,7 @@ def main(argv=None) -> int:
     parser.add_argument("--size", type=_size, default=(320, 240), metavar="WxH")
     parser.add_argument("--scenes", default=",".join(FIGURE_SCENES), metavar="A,B")
     parser.add_argument("--config", metavar="FILE", help="base configuration (default: the built-in one)")
-    parser.add_argument("--gates", action="store_true", help="synthesize the configurations the RTL accepts")
+    parser.add_argument("--gates", action="store_true", help="synthesize each configuration's RTL")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     try:

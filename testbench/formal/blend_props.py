@@ -7,7 +7,8 @@ keeps the stream rules and brackets each fragment's ops with ``first`` …
 
 - the colour stream keeps the stream rules;
 - one colour per fragment: colours never outnumber fragments, at most the
-  pipeline's depth are in flight, none when the unit is not busy;
+  pipeline's depth (``blend_latency(cfg)``, counted from the registers the
+  unit builds) are in flight, none when the unit is not busy;
 - saturation, not wrapping: adding light never darkens, so each colour is at
   least its own fragment's Gouraud colour (a wrapped sum would fall below),
   and a fragment at full Gouraud colour comes out at full colour. Colours
@@ -23,16 +24,14 @@ from __future__ import annotations
 from amaranth.hdl import Array, Assert, Assume, Module, ResetSignal, Signal
 from amaranth.lib import stream, wiring
 from amaranth.lib.wiring import In
+from amaranth.utils import ceil_log2
 
-from gbump.hdl.blend import LATENCY, BlendingUnit
+from gbump.hdl.blend import BlendingUnit, blend_latency
 from gbump.hdl.layouts import op_layout
 
 from gbump.testbench.formal.stream_rules import stream_rule
 
 __all__ = ["BlendProperties"]
-
-_SLOTS = 8  # in-flight fragments the harness can pair with their colours (more than LATENCY)
-
 
 class BlendProperties(wiring.Component):
     """The blending unit of ``cfg`` between free inputs and the assertions above.
@@ -72,11 +71,15 @@ class BlendProperties(wiring.Component):
         op = unit.ops.p
         with m.If(unit.ops.valid):
             m.d.comb += Assume(all_max(cfg, op.texel))
-        floors = Array(Signal(3 * cfg.color_bits, name=f"floor_{i}") for i in range(_SLOTS))
-        full = Array(Signal(name=f"full_{i}") for i in range(_SLOTS))
-        head = Signal(range(_SLOTS))
-        tail = Signal(range(_SLOTS))
-        in_flight = Signal(range(_SLOTS + 1))
+        # A queue longer than the pipeline is deep, so that a surplus fragment is caught, not
+        # overwritten; a power of two, so that its indices wrap by themselves.
+        latency = blend_latency(cfg)
+        slots = 1 << ceil_log2(latency + 1)
+        floors = Array(Signal(3 * cfg.color_bits, name=f"floor_{i}") for i in range(slots))
+        full = Array(Signal(name=f"full_{i}") for i in range(slots))
+        head = Signal(range(slots))
+        tail = Signal(range(slots))
+        in_flight = Signal(range(slots + 1))
         fragment_in = op_in & op.last
         with m.If(fragment_in):
             m.d.sync += [
@@ -89,7 +92,7 @@ class BlendProperties(wiring.Component):
         m.d.sync += in_flight.eq(in_flight + fragment_in - color_out)
 
         m.d.comb += [
-            Assert(in_flight <= LATENCY, "more fragments in flight than pipeline stages"),
+            Assert(in_flight <= latency, "more fragments in flight than pipeline stages"),
             Assert(~unit.color.valid | (in_flight > 0), "a colour without a fragment"),
             Assert(unit.busy | (in_flight == 0), "a fragment lost: the unit is idle with a colour owed"),
         ]

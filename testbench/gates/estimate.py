@@ -11,11 +11,11 @@ and the results.
 from __future__ import annotations
 
 import json
-import os
 import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 
+from gbump.model import cache
 from gbump.model.config import EngineConfig
 from gbump.model.files import write_json
 
@@ -41,9 +41,8 @@ GLUE = "pipeline glue"
 
 
 def cache_dir() -> Path:
-    """``$GBUMP_CACHE/gates``, or ``~/.cache/gbump/gates``."""
-    root = os.environ.get("GBUMP_CACHE")
-    return (Path(root) if root else Path.home() / ".cache" / "gbump") / "gates"
+    """Where gate reports are kept: the ``gates`` folder of the project's one cache root (``gbump.model.cache``)."""
+    return cache.cache_dir("gates")
 
 
 def gate_report(cfg: EngineConfig, *, flows=FLOWS, jobs: int = 1, use_cache: bool = True,

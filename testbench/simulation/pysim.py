@@ -23,7 +23,7 @@ from amaranth.sim import Simulator
 
 from gbump.hdl.top import FragmentPipeline
 from gbump.hdl.verilog import port_description
-from gbump.model.config import EngineConfig
+from gbump.model.config import EngineConfig, require_config
 from gbump.model.spec.records import FragmentStream
 
 from gbump.testbench.simulation.packing import PackedStream, pack_stream
@@ -252,9 +252,7 @@ class PysimEngine:
     name = "pysim"
 
     def __init__(self, cfg: EngineConfig):
-        if not isinstance(cfg, EngineConfig):
-            raise TypeError(f"PysimEngine needs an EngineConfig, not {cfg!r}")
-        self.cfg = cfg
+        self.cfg = require_config(cfg, "PysimEngine")
 
     def run(self, stream: FragmentStream, stall_seed: int | None = None, stall_prob: float = 0.0,
             *, stalls: StallPattern | None = None) -> EngineResult:
