@@ -17,7 +17,7 @@ import pytest
 
 from gbump.__main__ import main
 from gbump.model.spec.fragment import fragment_stage_fixed
-from gbump.testbench.cocotb import engine as cocotb_engine
+from gbump.testbench import tools
 from gbump.testbench.cocotb.engine import CocotbEngine
 from gbump.testbench.simulation import pysim
 from gbump.testbench.simulation.stalls import StallPattern
@@ -52,8 +52,8 @@ def test_gbump_cosim_on_icarus_reports_like_every_engine(capsys):
 
 
 def test_a_missing_simulator_is_a_one_line_error(monkeypatch, capsys):
-    monkeypatch.setattr(cocotb_engine.shutil, "which", lambda name: None)
+    monkeypatch.setattr(tools.shutil, "which", lambda name: None)
     assert main(["cosim", "torus-spheres", "--engine", "icarus", "--size", "16x16"]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.endswith("the icarus engine needs Icarus Verilog, which is not installed (apt-get install iverilog)")
+    assert err.endswith("the icarus engine cannot run: iverilog is not installed (apt-get install iverilog)")
     assert len(err.splitlines()) == 1
