@@ -26,10 +26,7 @@ own counters.
 
 from __future__ import annotations
 
-import numpy as np
-
 from gbump.model.config import EngineConfig
-
 from gbump.testbench.simulation.protocol import EngineResult
 
 __all__ = ["coverage_bins", "measure_coverage", "merge", "missing"]
