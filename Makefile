@@ -41,8 +41,8 @@ verify: $(STAMP)
 	GBUMP_VERIFY=1 $(BIN)/python -m pytest -q tests/test_verify_exports.py tests/test_cocotb_kit.py
 
 bench: $(STAMP)
-	$(BIN)/python -m gbump.testbench.bench.fragment_stage
-	$(BIN)/python -m gbump.testbench.bench.cosim
+	$(BIN)/gbump bench fragment-stage
+	$(BIN)/gbump bench cosim
 
 # tests/digests.json: the digests of images, streams, cycle counts and RTL that
 # tests/test_digests.py holds the tree to; a change of numerics rewrites it.

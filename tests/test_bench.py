@@ -97,10 +97,19 @@ def test_unknown_points_and_scenes_exit_2(tmp_path, capsys):
     assert "unknown scene" in capsys.readouterr().err
 
 
-def test_the_peer_is_timed_in_the_same_run_or_says_why_not():
-    peer = peer_comparison(64, 1)
-    if "skipped" in peer:
-        assert "moderngl" in peer["skipped"] or "EGL" in peer["skipped"] or "peer" in peer["skipped"]
-    else:
-        assert len(peer["runs_ms"]) == 2 and peer["ratio"] == pytest.approx(peer["model"]["frame_ms"] / peer["peer_ms"])
-        assert peer["model"]["fragments"] > 0
+def test_the_peer_is_timed_before_and_after_the_model_in_the_same_run(tmp_path):
+    # A stand-in peer with the real one's output: the comparison's arithmetic, whatever is installed.
+    peer = tmp_path / "peer.py"
+    peer.write_text("import sys\nprint(f'llvmpipe {sys.argv[1]}: median 12.5 ms/frame')\n")
+    result = peer_comparison(32, 1, peer)
+    assert result["runs_ms"] == [12.5, 12.5] and result["peer_ms"] == 12.5
+    assert result["ratio"] == pytest.approx(result["model"]["frame_ms"] / 12.5)
+    assert result["model"]["fragments"] > 0
+
+
+def test_a_peer_that_cannot_run_says_why(tmp_path):
+    assert peer_comparison(32, 1, tmp_path / "absent.py")["skipped"] == f"no peer script at {tmp_path / 'absent.py'}"
+    peer = tmp_path / "peer.py"
+    peer.write_text("raise SystemExit('ModuleNotFoundError: No module named moderngl')\n")
+    reason = peer_comparison(32, 1, peer)["skipped"]
+    assert reason.startswith("ModuleNotFoundError: No module named moderngl") and "'peer' extra" in reason

@@ -6,7 +6,8 @@ from gbump.model.config import EngineConfig
 from gbump.model.spec.records import check_stream
 from gbump.model.pipeline.render import render_scene
 from gbump.model.scene.description import load_scene
-from gbump.testbench.bench.vectors import VARIANTS, format_table, gate_column, main, measure, variant_configs
+from gbump.__main__ import main
+from gbump.testbench.bench.vectors import VARIANTS, format_table, gate_column, measure, variant_configs
 
 SIZE = (64, 48)
 
@@ -44,7 +45,7 @@ def test_table_and_gate_column(capsys):
     table = format_table(rows, {"constant": 1000.0, "interpolated H": 1500.0, "interpolated L and H": "-"})
     assert table.count("| s |") == 3 and "50.0 %" in table
     assert "| interpolated H | 1,500 | × 1.50 |" in table and "| interpolated L and H | - | - |" in table
-    assert main(["--scenes", "flat-artifact", "--size", "24x18"]) == 0
+    assert main(["bench", "vectors", "--scenes", "flat-artifact", "--size", "24x18"]) == 0
     out = capsys.readouterr().out
     assert out.count("| flat-artifact |") == 3
-    assert main(["--scenes", "no-such-scene", "--size", "24x18"]) == 2
+    assert main(["bench", "vectors", "--scenes", "no-such-scene", "--size", "24x18"]) == 2

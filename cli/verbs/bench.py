@@ -1,15 +1,21 @@
-"""``gbump bench``: run time against error over a sweep of engine configurations."""
+"""``gbump bench``: run time against error over a sweep of engine configurations, and the single benchmarks.
+
+``gbump bench -o DIR [--quick]`` runs the sweep; ``gbump bench NAME`` runs one
+of the benchmarks of ``testbench/bench/`` (:data:`BENCHES`).
+"""
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 from pathlib import Path
 
+from gbump.model.errors import GbumpError
 from gbump.model.progress import task
 
-from gbump.common import add_executor_options, parse_size, positive_int
+from gbump.common import add_config_option, add_executor_options, config_from_args, parse_size, positive_int
 
 NAME = "bench"
 HELP = ("benchmark a sweep of configurations on the built-in scenes: error against float and ideal, "
@@ -26,8 +32,68 @@ def _positive(text):
     return value
 
 
+def _fragment_stage(p):
+    p.add_argument("--fragments", type=positive_int, default=1_000_000, metavar="N",
+                   help="fragments of the random stream (default 1000000)")
+    p.add_argument("--repeats", type=positive_int, default=3, metavar="N", help="timed runs, best of (default 3)")
+
+
+def _cosim(p):
+    p.add_argument("--scene", default="bench-torus", help="built-in scene or scene file (default bench-torus)")
+    p.add_argument("--size", type=parse_size, default=(1024, 1024), metavar="WxH", help="the Verilator frame")
+    p.add_argument("--small", type=parse_size, default=(48, 48), metavar="WxH", help="the frame both engines run")
+
+
+def _sizes(text):
+    sizes = [parse_size(f"{v}x{v}")[0] for v in text.split(",") if v.strip()]
+    if not sizes:
+        raise argparse.ArgumentTypeError(f"sizes must be comma-separated integers, not {text!r}")
+    return sizes
+
+
+def _render(p):
+    p.add_argument("--size", type=positive_int, default=1024, metavar="N", help="frame N x N (default 1024)")
+    p.add_argument("--frames", type=positive_int, default=5, metavar="N", help="timed frames of the model (median)")
+    p.add_argument("--memory", type=_sizes, default=[1024, 4096, 8192], metavar="SIZES",
+                   help="frame sizes whose peak memory is measured (default 1024,4096,8192)")
+    p.add_argument("--no-cosim", action="store_true", help="leave out the co-simulation")
+    p.add_argument("--peer", type=Path, metavar="FILE",
+                   help="the llvmpipe peer script (default: $GBUMP_PEER, or shared/peers/ above the checkout)")
+
+
+def _vectors(p):
+    p.add_argument("--size", type=parse_size, default=(320, 240), metavar="WxH")
+    p.add_argument("--scenes", metavar="A,B", help="scenes (default: every built-in figure scene)")
+    add_config_option(p)
+    p.add_argument("--gates", action="store_true", help="synthesize each configuration's RTL")
+
+
+def _simulators(p):
+    p.add_argument("--scene", default="teapot-mexican-hat")
+    p.add_argument("--size", type=parse_size, default=(64, 64), metavar="WxH")
+    p.add_argument("--stall", type=float, default=0.3, metavar="P", help="stall probability on both sides")
+    p.add_argument("--seed", type=int, default=1)
+
+
+# name: (module of testbench/bench, its arguments, whether its run takes the engine configuration)
+BENCHES = {
+    "fragment-stage": ("fragment_stage", _fragment_stage, False),
+    "cosim": ("cosim", _cosim, False),
+    "render": ("render", _render, False),
+    "vectors": ("vectors", _vectors, True),
+    "simulators": ("simulators", _simulators, False),
+}
+
+
 def add_arguments(parser):
-    parser.add_argument("-o", "--out", required=True, metavar="DIR",
+    benches = parser.add_subparsers(dest="bench", metavar="BENCH",
+                                    help=f"one benchmark instead of the sweep: {', '.join(BENCHES)}")
+    for name, (module, arguments, _) in BENCHES.items():
+        doc = importlib.import_module(f"gbump.testbench.bench.{module}").__doc__
+        p = benches.add_parser(name, help=doc.splitlines()[0], description=doc.split("\n\n")[0])
+        arguments(p)
+        p.add_argument("--json", action="store_true", help="print the report as JSON")
+    parser.add_argument("-o", "--out", metavar="DIR",
                         help="output directory: bench.csv, summary.csv, skips.csv, bench.md, bench.json, "
                              "pareto_gates.png, pareto_time.png")
     parser.add_argument("--quick", action="store_true",
@@ -55,6 +121,16 @@ def _names(text):
 
 
 def run(args) -> int:
+    if args.bench:
+        module_name, _, configured = BENCHES[args.bench]
+        module = importlib.import_module(f"gbump.testbench.bench.{module_name}")
+        return module.run(args, config_from_args(args)) if configured else module.run(args)
+    if not args.out:
+        raise GbumpError(f"the sweep needs -o DIR (or name one benchmark: {', '.join(BENCHES)})")
+    return _sweep(args)
+
+
+def _sweep(args) -> int:
     from gbump.model.files import output_folder
     from gbump.model.scene.description import load_scene
     from gbump.testbench.bench.sweep import PAPER_SCENES, QUICK_SCENES, BenchOptions, jsonable, run_bench

@@ -1,6 +1,6 @@
 """Co-simulation throughput: fragment-light cycles per second, Verilator and pysim.
 
-    python -m gbump.testbench.bench.cosim [--scene bench-torus] [--size 1024x1024]
+    gbump bench cosim [--scene bench-torus] [--size 1024x1024]
                                           [--small 48x48] [--json]
 
 Renders the scene with the model (``fixed``), then co-simulates its stream on
@@ -15,9 +15,7 @@ cost per call weighs) and the full frame's Verilator throughput over pysim's.
 
 from __future__ import annotations
 
-import argparse
 import json
-import sys
 import time
 
 import numpy as np
@@ -29,14 +27,6 @@ from gbump.model.scene.description import load_scene
 
 from gbump.testbench.simulation.cosim import make_engine
 from gbump.testbench.simulation.verilator.build import build
-
-
-def parse_size_arg(text: str) -> tuple[int, int]:
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"size must be WxH, not {text!r}") from None
-    return w, h
 
 
 def light_cycles(stream) -> int:
@@ -59,13 +49,8 @@ def cosim_throughput(engine, render) -> dict:
             "light_cycles_per_second": work / seconds}
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scene", default="bench-torus")
-    parser.add_argument("--size", type=parse_size_arg, default=(1024, 1024))
-    parser.add_argument("--small", type=parse_size_arg, default=(48, 48), help="the frame both engines run")
-    parser.add_argument("--json", action="store_true")
-    args = parser.parse_args(argv)
+def run(args) -> int:
+    """``gbump bench cosim``: ``args.scene``, ``args.size``, ``args.small``, ``args.json``."""
     cfg = EngineConfig()
     scene = load_scene(args.scene)
 
@@ -116,6 +101,3 @@ def _print(r):
           f"ratio {s['verilator_over_pysim']:.0f}x; full-frame verilator over pysim "
           f"{r['full_frame_verilator_over_pysim']:.0f}x")
 
-
-if __name__ == "__main__":
-    sys.exit(main())

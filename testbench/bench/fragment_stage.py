@@ -1,6 +1,6 @@
 """Throughput of the fixed-point fragment stage: fragment-lights per second.
 
-    python -m gbump.testbench.bench.fragment_stage [--fragments N] [--json]
+    gbump bench fragment-stage [--fragments N] [--repeats N] [--json]
 
 Draws a random stream (every light slot enabled), then times the fixed and the
 float stage on it in the same run; reports fragment-lights per second and the
@@ -9,7 +9,6 @@ fixed stage's cost relative to the float one.
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
 
@@ -27,12 +26,8 @@ def best_of(repeats, fn):
     return min(times)
 
 
-def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--fragments", type=int, default=1_000_000)
-    parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--json", action="store_true")
-    args = parser.parse_args(argv)
+def run(args) -> int:
+    """``gbump bench fragment-stage``: ``args.fragments``, ``args.repeats``, ``args.json``."""
     cfg = EngineConfig(normal_source="direct")
     fixed, floats = random_stream(cfg, args.fragments, 4096, seed=7)
     fixed.triangles["enable"] = (1 << cfg.n_lights) - 1
@@ -54,7 +49,4 @@ def main(argv=None):
         print(f"fixed: {t_fixed:.3f} s  {work / t_fixed / 1e6:.1f} M fragment-lights/s")
         print(f"float: {t_float:.3f} s  {work / t_float / 1e6:.1f} M fragment-lights/s")
         print(f"fixed / float time: {t_fixed / t_float:.2f}")
-
-
-if __name__ == "__main__":
-    main()
+    return 0

@@ -1,6 +1,6 @@
 """Speed of whole frames against Mesa llvmpipe, co-verification's rate and peak memory, in one run.
 
-    python -m gbump.testbench.bench.render [--size 1024] [--frames 5] [--memory 1024,4096,8192] [--json]
+    gbump bench render [--size 1024] [--frames 5] [--memory 1024,4096,8192] [--no-cosim] [--peer FILE] [--json]
 
 The peer (``shared/peers/llvmpipe_torus.py``) renders the same kind of frame —
 the 40,000-triangle torus, sphere-cap map, 4 distant lights, per-pixel in
@@ -24,7 +24,6 @@ ratios with it.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import re
@@ -39,17 +38,22 @@ GOALS = {"frame": 3.0, "process": 6.0, "cosim_cycles_per_s": 2e6, "peak_8192_byt
 STAGES = ("geometry", "raster", "stream", "fragment", "compose")
 
 
-def default_peer() -> Path:
-    here = Path(__file__).resolve()
-    for parent in here.parents:
+def default_peer() -> Path | None:
+    """The peer script: ``$GBUMP_PEER``, else ``shared/peers/llvmpipe_torus.py`` in a folder above
+    this checkout; None when there is neither."""
+    if os.environ.get("GBUMP_PEER"):
+        return Path(os.environ["GBUMP_PEER"])
+    for parent in Path(__file__).resolve().parents:
         candidate = parent / "shared" / "peers" / "llvmpipe_torus.py"
         if candidate.is_file():
             return candidate
-    return Path("/work/shared/peers/llvmpipe_torus.py")
+    return None
 
 
-def run_peer(peer: Path, size: int):
+def run_peer(peer: Path | None, size: int):
     """Milliseconds per frame of the peer, or (None, reason) when it cannot run."""
+    if peer is None:
+        return None, "no peer script (set GBUMP_PEER to llvmpipe_torus.py)"
     if not peer.is_file():
         return None, f"no peer script at {peer}"
     try:
@@ -173,27 +177,10 @@ def measure(size: int, frames: int, peer: Path, memory_sizes, cosim: bool = True
     return report
 
 
-def _sizes(text):
-    try:
-        sizes = [int(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"sizes must be comma-separated integers, not {text!r}") from None
-    if any(not 1 <= s <= 16384 for s in sizes):
-        raise argparse.ArgumentTypeError(f"sizes must be between 1 and 16384, not {text!r}")
-    return sizes
-
-
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--size", type=int, default=1024, help="frame width and height (default 1024)")
-    parser.add_argument("--frames", type=int, default=5, help="timed frames of the model (median)")
-    parser.add_argument("--memory", type=_sizes, default=[1024, 4096, 8192], metavar="SIZES",
-                        help="frame sizes whose peak memory is measured (default 1024,4096,8192)")
-    parser.add_argument("--no-cosim", action="store_true", help="leave out the co-simulation")
-    parser.add_argument("--peer", type=Path, default=Path(os.environ.get("GBUMP_PEER", default_peer())))
-    parser.add_argument("--json", action="store_true")
-    args = parser.parse_args(argv)
-    report = measure(args.size, args.frames, args.peer, args.memory, not args.no_cosim)
+def run(args) -> int:
+    """``gbump bench render``: ``args.size``, ``frames``, ``peer`` (None: :func:`default_peer`), ``memory``,
+    ``no_cosim``, ``json``."""
+    report = measure(args.size, args.frames, args.peer or default_peer(), args.memory, not args.no_cosim)
     print(json.dumps(report, indent=2) if args.json else "\n".join(table(report)))
     return 0
 
@@ -231,6 +218,3 @@ def table(report) -> list[str]:
                      f"{entry['peak_bytes'] / 1e9:.2f} GB | {goal} |")
     return lines
 
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,7 +1,7 @@
 """One frame on every simulator: cycles per second and wall time (the speed table of docs/verification.md).
 
-    python -m gbump.testbench.bench.simulators [--scene teapot-mexican-hat] [--size 64x64] [--stall 0.3]
-                                               [--seed 1] [--json]
+    gbump bench simulators [--scene teapot-mexican-hat] [--size 64x64] [--stall 0.3]
+                           [--seed 1] [--json]
 
 Renders the scene with the model (``fixed``), exports its vectors
 (``gbump vectors``) and runs the same stream, with the same stall pattern, on:
@@ -15,7 +15,6 @@ are not installed are listed as such.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import subprocess
@@ -33,7 +32,7 @@ from gbump.testbench.simulation.cosim import make_engine
 from gbump.testbench.simulation.stalls import StallPattern
 from gbump.testbench.tools import find_tool, tool
 
-__all__ = ["measure", "main"]
+__all__ = ["measure", "run"]
 
 def _engine(name, cfg, stream, stalls) -> dict:
     start = time.perf_counter()
@@ -111,15 +110,9 @@ def format_table(report: dict) -> str:
     return "\n".join(lines)
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m gbump.testbench.bench.simulators", description=__doc__.split("\n")[0])
-    parser.add_argument("--scene", default="teapot-mexican-hat")
-    parser.add_argument("--size", default="64x64")
-    parser.add_argument("--stall", type=float, default=0.3)
-    parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--json", action="store_true")
-    args = parser.parse_args(argv)
-    w, h = (int(v) for v in args.size.lower().split("x"))
+def run(args) -> int:
+    """``gbump bench simulators``: ``args.scene``, ``size``, ``stall``, ``seed``, ``json``."""
+    w, h = args.size
     report = measure(args.scene, (w, h), args.stall, args.seed)
     if args.json:
         print(json.dumps(report, indent=2))
@@ -129,6 +122,3 @@ def main(argv=None) -> int:
         print(format_table(report))
     return 0
 
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -89,11 +89,12 @@ def _engines(options) -> dict:
     return engines
 
 
-def peer_comparison(size: int, frames: int) -> dict:
-    """The model against Mesa llvmpipe on ``bench-torus`` at size × size, peer timed before and after."""
+def peer_comparison(size: int, frames: int, peer=None) -> dict:
+    """The model against Mesa llvmpipe on ``bench-torus`` at size × size, peer timed before and after;
+    ``peer`` is the peer script (default: ``bench.render.default_peer()``)."""
     from gbump.testbench.bench.render import default_peer, run_peer
 
-    peer = default_peer()
+    peer = peer or default_peer()
     before, note = run_peer(peer, size)
     if before is None:
         return {"skipped": note, "size": size}

@@ -1,6 +1,6 @@
 """The paper's future work measured: constant against interpolated half and light vectors.
 
-    python -m gbump.testbench.bench.vectors [--size WxH] [--scenes A,B] [--config FILE] [--gates] [--json]
+    gbump bench vectors [--size WxH] [--scenes A,B] [--config FILE] [--gates] [--json]
 
 Renders every built-in figure scene with the fixed engine in three
 configurations — the paper's constant L and H per triangle, interpolated H,
@@ -14,19 +14,16 @@ gate equivalents of the RTL that configuration generates (the headline of
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
-import sys
 
 from gbump.model.config import EngineConfig
-from gbump.model.errors import GbumpError
 from gbump.model.metrics import compare_images
 from gbump.model.pipeline.prepare import prepare_scene
 from gbump.model.pipeline.render import build_frame, render_frame
 from gbump.model.scene.description import BUILTIN_SCENES, load_scene
 
-__all__ = ["VARIANTS", "FIGURE_SCENES", "variant_configs", "measure", "gate_column", "format_table", "main"]
+__all__ = ["VARIANTS", "FIGURE_SCENES", "variant_configs", "measure", "gate_column", "format_table", "run"]
 
 VARIANTS = {
     "constant": {},
@@ -79,32 +76,11 @@ def format_table(rows, gates: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _size(text):
-    try:
-        width, height = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"size must be WxH, like 320x240, not {text!r}") from None
-    if min(width, height) < 1:
-        raise argparse.ArgumentTypeError(f"size must be at least 1x1, not {text!r}")
-    return width, height
-
-
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m gbump.testbench.bench.vectors", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--size", type=_size, default=(320, 240), metavar="WxH")
-    parser.add_argument("--scenes", default=",".join(FIGURE_SCENES), metavar="A,B")
-    parser.add_argument("--config", metavar="FILE", help="base configuration (default: the built-in one)")
-    parser.add_argument("--gates", action="store_true", help="synthesize each configuration's RTL")
-    parser.add_argument("--json", action="store_true")
-    args = parser.parse_args(argv)
-    try:
-        base = EngineConfig.load(args.config) if args.config else EngineConfig()
-        configs = variant_configs(base)
-        rows = [(scene, variant, measure(scene, cfg, args.size))
-                for scene in args.scenes.split(",") for variant, cfg in configs.items()]
-    except GbumpError as e:
-        print(f"bench_vectors: error: {e}", file=sys.stderr)
-        return 2
+def run(args, base: EngineConfig) -> int:
+    """``gbump bench vectors``: ``args.size``, ``scenes`` (A,B; None: :data:`FIGURE_SCENES`), ``gates``, ``json``."""
+    configs = variant_configs(base)
+    scenes = args.scenes.split(",") if args.scenes else FIGURE_SCENES
+    rows = [(scene, variant, measure(scene, cfg, args.size)) for scene in scenes for variant, cfg in configs.items()]
     gates = {variant: gate_column(cfg, args.gates) for variant, cfg in configs.items()}
     if args.json:
         print(json.dumps({"size": list(args.size), "gates": gates,
@@ -115,6 +91,3 @@ def main(argv=None) -> int:
         print(format_table(rows, gates), end="")
     return 0
 
-
-if __name__ == "__main__":
-    sys.exit(main())
