@@ -23,12 +23,13 @@ __all__ = ["read_image", "write_image", "check_image_output", "to_float"]
 _FLOAT_FORMATS = {".exr", ".hdr", ".pfm"}
 
 
-def read_image(path, where: str | None = None, size: tuple | None = None) -> np.ndarray:
+def read_image(path, where: str | None = None, size: tuple | None = None, check_size=None) -> np.ndarray:
     """The image at ``path`` as float64 (rows, cols, channels) in the file's own range.
 
     With ``size`` (cols, rows) the image is resampled to that size with a
     triangle filter, whose weights are never negative: no value leaves the
-    range of its neighbours.
+    range of its neighbours. ``check_size(cols, rows)``, if given, sees the
+    size of the result before any pixel is read, to refuse it.
     """
     label = where or str(path)
     input_file(path, "image", SceneError, where)
@@ -41,6 +42,8 @@ def read_image(path, where: str | None = None, size: tuple | None = None) -> np.
         check_image(spec.width, spec.height, spec.nchannels, label)
         if size is not None:
             check_image(*size, spec.nchannels, label)
+        if check_size is not None:
+            check_size(*(size or (spec.width, spec.height)))
         with quiet_stderr():
             pixels = inp.read_image(format="float")
     finally:

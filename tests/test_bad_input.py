@@ -77,6 +77,8 @@ CASES = [
     Case("verilog -o a file", ["verilog", "-o", "{tmp}/old.png"], 2, ("old.png", "is a file, not a folder")),
     Case("compare -o a file", ["compare", "torus-spheres", "-o", "{tmp}/old.png"], 2, ("old.png", "is a file")),
     Case("bench -o a file", ["bench", "--quick", "-o", "{tmp}/old.png"], 2, ("old.png", "is a file, not a folder")),
+    Case("vectors -o a file", ["vectors", "torus-spheres", "-o", "{tmp}/old.png"], 2, ("old.png", "is a file")),
+    Case("explore -o a file", ["explore", "-o", "{tmp}/old.png"], 2, ("old.png", "is a file, not a folder")),
     Case("gates sweep --out a file", ["gates", "--sweep", "paper", "--out", "{tmp}/old.png"], 2, ("old.png", "is a file")),
     # Sizes: refused up front, naming the limit and the memory.
     Case("frame over the memory limit", ["render", "torus-spheres", "--size", "16384x16384"], 2,
@@ -325,3 +327,16 @@ def test_progress_is_silent_off_a_terminal_and_with_quiet_or_json(monkeypatch):
     assert progress_display(argparse.Namespace(quiet=False, json=True)) is None
     monkeypatch.setattr(sys.stdout, "isatty", lambda: False)
     assert progress_display(argparse.Namespace(quiet=False, json=False)) is None
+
+
+def test_an_image_bump_over_the_limit_is_refused_before_its_pixels_are_read(tmp_path, capsys, monkeypatch):
+    from gbump.model import limits
+
+    # A limit that a 64x64 image exceeds stands in for an 8192² one (which would take a minute to write).
+    monkeypatch.setattr(limits, "MEMORY_LIMIT", limits.image_memory(32, 32, 3))
+    write_image(tmp_path / "h.png", np.full((64, 64, 3), 0.5))
+    text = scene(object_keys="segments = [3, 2]", bump='[object.bump]\npattern = "image"\nfile = "h.png"')
+    (tmp_path / "s.toml").write_text(text)
+    code, err = run_case(["render", str(tmp_path / "s.toml"), "--size", "8x8", "--quiet"], capsys)
+    assert code == 2 and len(err.splitlines()) == 1
+    assert "bump.file" in err and "64x64" in err and "memory limit" in err, err

@@ -37,6 +37,7 @@ def add_arguments(parser):
 
 def run(args) -> int:
     from gbump.model.errors import ConfigError
+    from gbump.model.files import output_folder
     from gbump.model.scene.description import load_scene
     from gbump.testbench.executor import Executor
     from gbump.testbench.explore.outputs import write_outputs
@@ -44,6 +45,7 @@ def run(args) -> int:
     from gbump.testbench.explore.space import full_space, sweep_space
     from gbump.testbench.gates.sweep import load_sweep
 
+    output_folder(args.out)  # a bad folder fails before the search, not after it
     base = config_from_args(args)
     scenes = tuple(n.strip() for n in args.scenes.split(",") if n.strip())
     if not scenes:

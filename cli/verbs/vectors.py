@@ -36,11 +36,13 @@ def _seed(text: str) -> int:
 
 
 def run(args) -> int:
+    from gbump.model.files import output_folder
     from gbump.model.pipeline.render import render_scene
     from gbump.model.scene.description import load_scene
     from gbump.testbench.export.vectors import export_vectors
     from gbump.testbench.simulation.stalls import StallPattern
 
+    output_folder(args.out)  # a bad folder fails before the work, not after it
     cfg = config_from_args(args)
     scene = load_scene(args.scene)
     w, h = args.size

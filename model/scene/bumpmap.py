@@ -80,9 +80,9 @@ class BumpMap(Map2D):
 def make_bump_map(spec, base_dir, where) -> BumpMap:
     """The bump map of a scene's ``bump`` table (a :class:`~gbump.model.scene.description.BumpSpec`)."""
     if spec.pattern == "image":
-        image = read_image(base_dir / spec.file, f"{where}.file", spec.size)
+        image = read_image(base_dir / spec.file, f"{where}.file", spec.size,
+                           lambda cols, rows: check_map(cols, rows, f"{where}.file"))
         _in_unit_range(image, f"{where}.file", spec.file)
-        check_map(image.shape[1], image.shape[0], f"{where}.file")
         heights = image[::-1, :, :3].mean(axis=2) * spec.params.get("depth", 1.0)
         return _bump_map(normals_from_heights(heights), spec)
     cols, rows = spec.size
