@@ -222,8 +222,10 @@ _LIMITED = textwrap.dedent("""
     ("RLIMIT_AS", 3 << 30, "out of memory"),
 ], ids=["file-size", "memory"])
 def test_yosys_under_a_resource_limit_says_so(tmp_path, kind, limit, words):
-    done = subprocess.run([sys.executable, "-c", _LIMITED, kind, str(limit), "verilog", "-o", str(tmp_path / "v")],
-                          capture_output=True, text=True)
+    engine = tmp_path / "small.toml"   # the smallest engine: elaboration is not what is tested
+    engine.write_text("[engine]\nn_lights = 1\n")
+    done = subprocess.run([sys.executable, "-c", _LIMITED, kind, str(limit), "verilog", "--config", str(engine),
+                           "-o", str(tmp_path / "v")], capture_output=True, text=True)
     lines = done.stderr.splitlines()
     assert done.returncode == 2
     assert len(lines) == 1 and "Yosys" in lines[0] and words in lines[0], done.stderr
@@ -271,7 +273,7 @@ _PALETTE = textwrap.dedent("""
 def test_an_interrupt_stops_a_palette_build_within_a_second():
     child = subprocess.Popen([sys.executable, "-c", _PALETTE], stdout=subprocess.PIPE, text=True)
     assert child.stdout.readline().strip() == "building"
-    time.sleep(3.0)           # inside the sort by now: without the fix the interrupt waits ~10 s or more
+    time.sleep(2.0)           # inside the sort by now: without the fix the interrupt waits for its end
     child.send_signal(signal.SIGINT)
     start = time.monotonic()
     child.wait(30)
