@@ -129,7 +129,7 @@ def test_degenerate_repeated_and_huge_uvs(tmp_path):
 def test_a_zero_normal_is_refused_and_a_long_one_is_normalized(tmp_path):
     normals = [(0, -1, 0)] * 6
     bad = obj_text(QUAD, QUAD_UV, normals[:5] + [(0, 0, 0)])
-    with pytest.raises(SceneError, match=r"zero\.obj.*zero vector"):
+    with pytest.raises(SceneError, match=r"zero\.obj: line \d+: 'vn' is too short to give a direction"):
         check_frame(write_scene(tmp_path, "zero", SCENE, bad))
     unit, _ = check_frame(write_scene(tmp_path, "unit", SCENE, obj_text(QUAD, QUAD_UV, normals)))
     long, _ = check_frame(write_scene(tmp_path, "long", SCENE, obj_text(QUAD, QUAD_UV, [(0, -7.5, 0)] * 6)))
