@@ -18,47 +18,14 @@ from gbump.model.metrics import compare_images
 from gbump.model.pipeline.prepare import prepare_scene
 from gbump.model.pipeline.render import build_frame, render_frame
 from gbump.model.scene.description import load_scene, parse_scene
+from scene_files import scene_text
 
 SIZE = (64, 48)
 
 # A tilted flat rectangle seen by an orthographic camera: every engine's frame, light and
 # half vectors are exact here (orthonormal Pu, Pv, one normal, one view vector), so any
 # per-pixel engine must give the ideal rendering; a sign or axis slip would not.
-FLAT = """
-[camera]
-projection = "orthographic"
-position = [0.3, -3.0, 4.0]
-height = 3.0
-[[light]]
-type = "distant"
-direction = [0.7, -0.5, 0.6]
-color = [0.8, 0.7, 0.6]
-[[light]]
-type = "distant"
-direction = [-0.6, -0.2, 0.7]
-color = [0.3, 0.4, 0.9]
-[[light]]
-type = "distant"
-direction = [0.0, -1.0, 0.3]
-color = [0.3, 0.3, 0.3]
-bump = false
-[[object]]
-mesh = "rectangle"
-segments = [3, 2]
-rotate = [25, -15, 40]
-[object.material]
-diffuse = [0.8, 0.7, 0.6]
-specular = [0.6, 0.6, 0.6]
-shininess = 12
-texture = "checker"
-[object.bump]
-pattern = "sphere-caps"
-size = [64, 64]
-repeat = [2, 2]
-caps = 2
-radius = 0.4
-depth = 0.4
-"""
+FLAT = scene_text("flat-rectangle")
 
 
 @pytest.fixture(scope="module")

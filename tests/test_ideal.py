@@ -5,29 +5,9 @@ import numpy as np
 from gbump.model.config import EngineConfig
 from gbump.model.pipeline.render import render_scene
 from gbump.model.scene.description import parse_scene
+from scene_files import scene_text
 
-RECTANGLE = """
-[scene]
-ambient = [0.2, 0.1, 0.05]
-background = [0.0, 0.0, 1.0]
-[camera]
-projection = "orthographic"
-position = [0, 0, 5]
-up = [0, 1, 0]
-height = 4
-[[light]]
-type = "distant"
-direction = [0.3, 0.4, 1.0]
-color = [0.9, 0.8, 0.7]
-[[object]]
-mesh = "rectangle"
-width = 2
-height = 2
-[object.material]
-diffuse = [0.5, 0.6, 0.7]
-specular = [0.4, 0.4, 0.4]
-shininess = 10
-"""
+RECTANGLE = scene_text("rectangle")
 
 
 def _rectangle_pixels(size, half_extent):
@@ -82,26 +62,7 @@ attenuation = [0.5, 0.3, 0.2]''')
 
 def test_sphere_matches_analytic_phong():
     # An orthographic unit sphere: the true normal at a pixel is (x, y, sqrt(1 - x² - y²)).
-    text = """
-[scene]
-ambient = [0.0, 0.0, 0.0]
-[camera]
-projection = "orthographic"
-position = [0, 0, 5]
-up = [0, 1, 0]
-height = 2.4
-[[light]]
-type = "distant"
-direction = [0.5, 0.5, 1.0]
-[[object]]
-mesh = "sphere"
-segments = [128, 64]
-rotate = [90, 0, 0]
-[object.material]
-diffuse = [0.8, 0.8, 0.8]
-specular = [0.3, 0.3, 0.3]
-shininess = 8
-"""
+    text = scene_text("orthographic-sphere")
     size = (48, 48)
     result = render_scene(parse_scene(text), EngineConfig(), "ideal", size)
     coords = ((np.arange(48) + 0.5) / 48 * 2 - 1) * 1.2

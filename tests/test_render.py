@@ -15,6 +15,7 @@ from gbump.model.metrics import compare_images, error_image
 from gbump.model.spec.records import check_stream
 from gbump.model.pipeline.render import build_frame, compose, render_frame, render_scene
 from gbump.model.scene.description import load_scene, parse_scene
+from scene_files import scene_text
 
 SIZE = (96, 72)
 CONFIGS = {
@@ -76,25 +77,7 @@ def test_compose_last_write_wins():
 
 
 def test_palettes_per_bump_map():
-    text = """
-[camera]
-position = [0, -6, 0]
-[[light]]
-type = "distant"
-direction = [0.3, -1, 0.5]
-[[object]]
-mesh = "sphere"
-translate = [-1.2, 0, 0]
-[object.bump]
-pattern = "bricks"
-size = [64, 64]
-[[object]]
-mesh = "sphere"
-translate = [1.2, 0, 0]
-[object.bump]
-pattern = "sphere-caps"
-size = [64, 64]
-"""
+    text = scene_text("two-palettes")
     cfg = EngineConfig()
     scene = parse_scene(text)
     result = render_scene(scene, cfg, "fixed", SIZE)
@@ -107,18 +90,7 @@ size = [64, 64]
 
 
 def test_specular_free_material_and_k_factors():
-    text = """
-[camera]
-position = [0, -4, 0]
-[[light]]
-type = "distant"
-direction = [0.3, -1, 0.5]
-k = 0.5
-[[object]]
-mesh = "sphere"
-[object.material]
-diffuse = [0.6, 0.4, 0.2]
-"""
+    text = scene_text("k-factors")
     cfg = EngineConfig(normal_source="direct")
     scene = parse_scene(text)
     frame = build_frame(scene, cfg, SIZE)

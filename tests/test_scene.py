@@ -16,16 +16,9 @@ from gbump.model.scene.obj import parse_obj
 from gbump.model.pipeline.prepare import prepare_scene
 from gbump.model.scene.description import BUILTIN_SCENES, load_scene, parse_scene
 from gbump.model.scene.teapot import teapot_control_points
+from scene_files import scene_text
 
-MINIMAL = """
-[camera]
-position = [0, -4, 0]
-[[light]]
-type = "distant"
-direction = [0, -1, 1]
-[[object]]
-mesh = "sphere"
-"""
+MINIMAL = scene_text("minimal")
 
 
 def scene_error(tmp_path, text, name="bad.toml"):

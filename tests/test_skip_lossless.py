@@ -13,6 +13,7 @@ from gbump.model.skip.frame import cone_tile, light_cycles, map_cones
 from gbump.model.pipeline.prepare import prepare_scene
 from gbump.model.pipeline.render import build_frame, render_frame
 from gbump.model.scene.description import load_scene, parse_scene
+from scene_files import scene_text
 
 SIZE = (48, 36)
 
@@ -47,29 +48,7 @@ def test_every_builtin_scene_is_the_same_with_and_without_skipping(engine):
     assert disabled > 0  # the skip did something somewhere, or the test proves nothing
 
 
-BACK_LIGHT = """
-[camera]
-position = [0, -5, 0]
-[[light]]
-type = "distant"
-direction = [0.4, -1, 0.6]
-[[light]]
-type = "distant"
-direction = [-0.3, 1, 0.2]   # behind the sphere: no visible fragment can use it
-color = [0.8, 0.3, 0.2]
-[[object]]
-mesh = "sphere"
-segments = [48, 24]
-[object.material]
-specular = [0.5, 0.5, 0.5]
-shininess = 24
-[object.bump]
-pattern = "mexican-hat"
-size = [64, 64]
-repeat = [6, 3]
-depth = 0.02
-filter = "{filter}"
-"""
+BACK_LIGHT = scene_text("back-light")
 
 
 @pytest.mark.parametrize("source, bump_filter", [("palette", "nearest"), ("direct", "nearest"),
@@ -114,18 +93,7 @@ def test_cones_follow_the_palette_codes_and_tiles_divide_the_map():
 
 
 def test_triangles_off_the_screen_are_counted_before_any_fragment_work():
-    scene = parse_scene("""
-[camera]
-position = [0, -5, 0]
-[[light]]
-type = "distant"
-direction = [0, -1, 1]
-[[object]]
-mesh = "sphere"
-[[object]]
-mesh = "sphere"
-translate = [6, 0, 0]     # inside the guard band, outside the viewport
-""")
+    scene = parse_scene(scene_text("offscreen-sphere"))
     on, _ = frames_both_ways(scene, EngineConfig())
     counts = on.stats["skip"]["triangles"]
     assert counts["offscreen"] > 0 and counts["drawn"] > 0

@@ -12,35 +12,9 @@ from hypothesis import strategies as st
 
 from gbump.model.errors import SceneError
 from stress_testing import check_frame, obj_text, write_scene
+from scene_files import scene_text
 
-SCENE = """
-[camera]
-position = [0, -4, 0]
-near = 0.5
-[[light]]
-type = "distant"
-direction = [0.3, -1, 0.6]
-[[light]]
-type = "distant"
-direction = [-0.8, -0.2, 0.4]
-color = [0.5, 0.4, 0.9]
-[[light]]
-type = "distant"
-direction = [0.2, -1, -0.3]
-color = [0.3, 0.5, 0.3]
-bump = false
-[[object]]
-mesh = "obj"
-file = "{obj}"
-cull = false
-[object.material]
-specular = [0.6, 0.6, 0.6]
-shininess = 16
-[object.bump]
-pattern = "sphere-caps"
-size = [16, 16]
-repeat = [2, 2]
-"""
+SCENE = scene_text("obj-three-lights")
 
 QUAD = [(-1, 0, -1), (1, 0, -1), (1, 0, 1), (-1, 0, -1), (1, 0, 1), (-1, 0, 1)]
 QUAD_UV = [(0, 0), (1, 0), (1, 1), (0, 0), (1, 1), (0, 1)]

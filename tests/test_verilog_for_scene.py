@@ -11,6 +11,7 @@ from gbump.model.config import EngineConfig
 from gbump.model.scene.description import load_scene
 from gbump.testbench.simulation.pysim import PysimEngine
 from gbump.testbench.gates.scene_hardware import gate_comparison, scene_hardware
+from scene_files import scene_text
 
 
 def test_the_reduced_engine_renders_the_scene_bit_for_bit():
@@ -24,18 +25,7 @@ def test_the_reduced_engine_renders_the_scene_bit_for_bit():
 
 def test_a_scene_without_highlights_drops_the_specular_unit(tmp_path, capsys):
     scene = tmp_path / "matte.toml"
-    scene.write_text("""
-[camera]
-position = [0, -4, 0]
-[[light]]
-type = "distant"
-direction = [0.3, -1, 0.6]
-[[object]]
-mesh = "sphere"
-[object.bump]
-pattern = "bricks"
-size = [32, 32]
-""")
+    scene.write_text(scene_text("matte"))
     out = tmp_path / "rtl"
     assert main(["verilog", "--for-scene", str(scene), "--size", "32x24", "--no-gates", "-o", str(out)]) == 0
     text = capsys.readouterr().out
