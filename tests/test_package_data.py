@@ -1,4 +1,4 @@
-"""A fresh, non-editable install carries the scene files and the teapot and finds them."""
+"""A fresh, non-editable install carries its data files (scenes, the teapot, the engines' descriptions) and finds them."""
 
 import os
 import shutil
@@ -26,8 +26,9 @@ for name in BUILTIN_SCENES:
 for figure in FIGURES:
     for panel in figure.panels:
         _scene(panel.scene)
+from gbump.model.engines import ENGINES
 patches, vertices = teapot_control_points()
-print(" ".join(BUILTIN_SCENES), patches.shape[0], vertices.shape[0])
+print(" ".join(BUILTIN_SCENES), patches.shape[0], vertices.shape[0], len(ENGINES))
 """
 
 
@@ -46,7 +47,7 @@ def test_a_wheel_install_finds_its_data(tmp_path):
     p = subprocess.run([sys.executable, "-c", CHECK, str(target)], capture_output=True, text=True, env=env,
                        cwd=tmp_path)
     assert p.returncode == 0, p.stderr
-    assert p.stdout.split() == [*BUILTIN_SCENES, "32", "306"]
+    assert p.stdout.split() == [*BUILTIN_SCENES, "32", "306", "7"]
 
 
 def test_builtin_scenes_are_the_data_files():

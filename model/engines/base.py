@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import tomllib
 from dataclasses import dataclass
+from functools import cache
+from importlib.resources import files
 from typing import Callable
 
 import numpy as np
@@ -11,7 +14,7 @@ from gbump.model.spec.fragment import combine_float
 from gbump.model.engines.attributes import FragmentAttributes
 from gbump.model.engines.ops import Ops
 
-__all__ = ["Engine", "OTHER_LIGHTS", "engine_colors", "slopes"]
+__all__ = ["Engine", "OTHER_LIGHTS", "describe", "engine_colors", "slopes"]
 
 # How an engine lights the lights that do not react to the bump map: per pixel with the
 # interpolated normal (it has a world-space normal per pixel), or by the Gouraud colour.
@@ -52,6 +55,18 @@ class Engine:
     def __post_init__(self):
         if self.other_lights not in OTHER_LIGHTS:
             raise ValueError(f"Engine.other_lights must be one of {OTHER_LIGHTS}, not {self.other_lights!r}")
+
+
+@cache
+def _descriptions() -> dict:
+    return tomllib.loads((files("gbump.model.engines") / "engines.toml").read_text())
+
+
+def describe(name: str, ops: Ops, shade: Callable, **facts) -> Engine:
+    """The engine ``name`` as ``model/engines/engines.toml`` describes it, with its cost and
+    shading function; ``facts`` fill the ``{placeholders}`` of its description."""
+    text = {key: value.format(**facts) for key, value in _descriptions()[name].items()}
+    return Engine(name=name, ops=ops, shade=shade, **text)
 
 
 def engine_colors(engine: Engine, attrs: FragmentAttributes) -> np.ndarray:

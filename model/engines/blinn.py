@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from gbump.model.engines.attributes import unit, unit_or, world_lighting
-from gbump.model.engines.base import Engine, slopes
+from gbump.model.engines.base import describe, slopes
 from gbump.model.engines.ops import CROSS, LOOKUP, NORMALIZE, PIXEL_LIGHT_TERMS, TEXTURE, VIEW_VECTOR, OpCount, Ops, interpolated
 
 
@@ -49,12 +49,4 @@ OPS = Ops(
     light_terms=PIXEL_LIGHT_TERMS,
 )
 
-ENGINE = Engine(
-    name="blinn",
-    title="Blinn 1978",
-    method="N' = N + F_u (N × Pv) + F_v (Pu × N), per pixel, with interpolated N, Pu, Pv; L, H per pixel",
-    other_lights="pixel",
-    state="per vertex: N, Pu, Pv",
-    ops=OPS,
-    shade=shade,
-)
+ENGINE = describe("blinn", OPS, shade)

@@ -35,7 +35,7 @@ from __future__ import annotations
 import numpy as np
 
 from gbump.model.engines.attributes import unit
-from gbump.model.engines.base import Engine
+from gbump.model.engines.base import describe
 from gbump.model.engines.ops import LOOKUP, TEXTURE, OpCount, Ops, interpolated
 
 __all__ = ["ENGINE", "ENV_MAP_SIZE", "environment_maps", "sample_map", "map_coordinate", "coordinate_derivative"]
@@ -122,12 +122,4 @@ OPS = Ops(
     light_terms=(),
 )
 
-ENGINE = Engine(
-    name="d3d6",
-    title="Direct3D 6 environment-mapped bump mapping",
-    method="perturb the interpolated sphere-map coordinate by M·(Δu, Δv); read maps lit by the distant lights",
-    other_lights="gouraud",
-    state=f"per vertex: map coordinate; per triangle: M; per light or shininess change: rebuild {ENV_MAP_SIZE}² maps",
-    ops=OPS,
-    shade=shade,
-)
+ENGINE = describe("d3d6", OPS, shade, env_map_size=ENV_MAP_SIZE)

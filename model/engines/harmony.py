@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from gbump.model.engines.attributes import unit, accumulate
-from gbump.model.engines.base import Engine
+from gbump.model.engines.base import describe
 from gbump.model.engines.ops import BLEND, DOT, LOOKUP, NORMALIZE, POWER, TEXTURE, OpCount, Ops, interpolated
 
 
@@ -55,12 +55,4 @@ OPS = Ops(
     ),
 )
 
-ENGINE = Engine(
-    name="harmony",
-    title="Harmony (Evans & Sutherland)",
-    method="interpolate the per-vertex system Pv × N, N × Pu, N; L, H per vertex, interpolated and normalized",
-    other_lights="pixel",
-    state="per vertex: 3 vectors; per vertex and light: L, H",
-    ops=OPS,
-    shade=shade,
-)
+ENGINE = describe("harmony", OPS, shade)

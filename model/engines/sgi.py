@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from gbump.model.engines.attributes import accumulate, unit
-from gbump.model.engines.base import Engine
+from gbump.model.engines.base import describe
 from gbump.model.engines.ops import BLEND, DOT, LOOKUP, NORMALIZE, POWER, TEXTURE, Ops, interpolated
 
 
@@ -54,12 +54,4 @@ OPS = Ops(
     ),
 )
 
-ENGINE = Engine(
-    name="sgi",
-    title="SGI (Peercy et al. 1997)",
-    method="tangent-space normal map; L, H in each vertex's tangent space, interpolated and normalized per pixel",
-    other_lights="gouraud",
-    state="per vertex and light: L, H in tangent space",
-    ops=OPS,
-    shade=shade,
-)
+ENGINE = describe("sgi", OPS, shade)

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from gbump.model.engines.attributes import unit_or, world_lighting
-from gbump.model.engines.base import Engine
+from gbump.model.engines.base import describe
 from gbump.model.engines.ops import CROSS, LOOKUP, NORMALIZE, PIXEL_LIGHT_TERMS, TEXTURE, VIEW_VECTOR, OpCount, Ops, interpolated
 
 
@@ -49,12 +49,4 @@ OPS = Ops(
     light_terms=PIXEL_LIGHT_TERMS,
 )
 
-ENGINE = Engine(
-    name="texram",
-    title="TexRam (Tübingen)",
-    method="frame e1 = m × N/|m × N|, e2 = N × e1 per pixel from interpolated N and main direction m; L, H per pixel",
-    other_lights="pixel",
-    state="per vertex: N, m",
-    ops=OPS,
-    shade=shade,
-)
+ENGINE = describe("texram", OPS, shade)

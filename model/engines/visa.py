@@ -16,7 +16,7 @@ about 30°) the bumps jump at the shared edge. The lighting is per pixel.
 from __future__ import annotations
 
 from gbump.model.engines.attributes import unit, world_lighting
-from gbump.model.engines.base import Engine
+from gbump.model.engines.base import describe
 from gbump.model.engines.ops import LOOKUP, NORMALIZE, PIXEL_LIGHT_TERMS, TEXTURE, VIEW_VECTOR, OpCount, Ops, interpolated
 
 __all__ = ["ENGINE", "perturbation"]
@@ -46,12 +46,4 @@ OPS = Ops(
     light_terms=PIXEL_LIGHT_TERMS,
 )
 
-ENGINE = Engine(
-    name="visa",
-    title="Visa+ (GMD 1996), alignment matrix per triangle",
-    method="N' = N + A·(Δu, Δv), A per triangle, interpolated N; L, H per pixel",
-    other_lights="pixel",
-    state="per vertex: N; per triangle: A (6 values)",
-    ops=OPS,
-    shade=shade,
-)
+ENGINE = describe("visa", OPS, shade)

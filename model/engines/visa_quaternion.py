@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from gbump.model.engines.attributes import dot, unit, world_lighting
-from gbump.model.engines.base import Engine
+from gbump.model.engines.base import describe
 from gbump.model.engines.ops import LOOKUP, NORMALIZE, PIXEL_LIGHT_TERMS, TEXTURE, VIEW_VECTOR, OpCount, Ops, interpolated
 from gbump.model.engines.visa import perturbation
 
@@ -93,12 +93,4 @@ OPS = Ops(
     light_terms=PIXEL_LIGHT_TERMS,
 )
 
-ENGINE = Engine(
-    name="visa-quaternion",
-    title="Visa+ (GMD 1996), quaternions at the vertices",
-    method="frame R(q) from the interpolated, normalized vertex quaternions; N' = R·(Δu, Δv, 1); L, H per pixel",
-    other_lights="pixel",
-    state="per vertex: a quaternion (4 values)",
-    ops=OPS,
-    shade=shade,
-)
+ENGINE = describe("visa-quaternion", OPS, shade)
