@@ -9,8 +9,9 @@ from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from gbump.hdl import stages
-from gbump.hdl.layouts import VECTOR_OF, color_layout, interpolated_vectors, op_layout, rgb_layout, vector_layout
+from gbump.hdl.layouts import color_layout, op_layout, rgb_layout, vector_layout
 from gbump.model.config import require_config
+from gbump.model.spec.record_fields import VECTOR_OF, interpolated_vectors
 
 __all__ = ["BlendingUnit", "blend_latency"]
 

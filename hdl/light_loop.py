@@ -6,7 +6,7 @@ from amaranth.hdl import Module, Mux, Signal
 from amaranth.lib import stream, wiring
 from amaranth.lib.wiring import In, Out
 
-from gbump.hdl.layouts import VECTOR_OF, normal_fragment_layout, op_layout, state_layout, vector_field
+from gbump.hdl.layouts import normal_fragment_layout, op_layout, state_layout
 from gbump.model.config import require_config
 
 __all__ = ["LightLoop"]
@@ -80,17 +80,14 @@ class LightLoop(wiring.Component):
             ops.p.last.eq(last),
             *(ops.p[name].eq(value) for name, value in kept.items()),
         ]
+        # The fields of the lowest slot still to issue, case by case (the last slot the
+        # default, so the cases cover any n): fewer gates than the part-select `bump.lights[slot]`.
         k = Signal(cfg.k_bits)
         with m.Switch(slot):
             for i in range(n):
-                # The last slot is the default: the case list is complete for any n.
                 with (m.Case(i) if i < n - 1 else m.Default()):
-                    m.d.comb += k.eq(bump[f"k_{i}"])
-                    for unit, vector in VECTOR_OF.items():
-                        if getattr(cfg, f"{unit}_unit"):
-                            field = vector_field(cfg, vector)
-                            m.d.comb += [ops.p[field].eq(bump[f"{field}_{i}"]),
-                                         ops.p[f"{unit}_color"].eq(bump[f"{unit}_color_{i}"])]
+                    light = bump.lights[i]
+                    m.d.comb += [k.eq(light.k), *(ops.p[name].eq(light[name]) for name, _ in light.shape() if name != "k")]
         # No light left means the fragment had none: k = 0 zeroes every term.
         m.d.comb += ops.p.k.eq(Mux(remaining.any(), k, 0))
 

@@ -7,7 +7,7 @@ from amaranth.lib import stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from gbump.hdl.blend import BlendingUnit, blend_latency
-from gbump.hdl.layouts import color_layout, fragment_layout, state_layout, vector_layout
+from gbump.hdl.layouts import color_layout, fragment_layout, palette_entry_layout, state_layout
 from gbump.hdl.light_loop import LightLoop
 from gbump.hdl.palette import BumpPalette
 from gbump.hdl.power_table import PowerTable
@@ -46,7 +46,7 @@ def pipeline_signature(cfg) -> wiring.Signature:
         members.update({
             "palette_we": In(1),
             "palette_addr": In(cfg.palette_index_bits),
-            "palette_data": In(vector_layout(cfg.normal_bits)),
+            "palette_data": In(palette_entry_layout(cfg)),
         })
     return wiring.Signature(members)
 
@@ -97,7 +97,7 @@ class FragmentPipeline(wiring.Component):
         if cfg.normal_source == "palette":
             m.submodules.palette = palette = BumpPalette(cfg)
             m.d.comb += [palette.w_en.eq(self.palette_we), palette.w_addr.eq(self.palette_addr),
-                         palette.w_data.eq(self.palette_data)]
+                         palette.w_data.eq(self.palette_data.normal)]
             wiring.connect(m, wiring.flipped(self.frag), palette.i)
             wiring.connect(m, palette.o, light_loop.frag)
             busy.append(palette.busy)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict
 from pathlib import Path
 
 from amaranth._toolchain.yosys import YosysError
@@ -10,15 +9,23 @@ from amaranth.back import verilog
 from amaranth.hdl import Shape
 from amaranth.lib import data, wiring
 
-from gbump.hdl.layouts import leaf_fields
 from gbump.model.errors import ToolError, limit_reached
 from gbump.model.files import output_folder, write_json, write_text
 from gbump.hdl.top import FragmentPipeline, fragment_latency, pipeline_signature
 from gbump.model.config import require_config
+from gbump.model.spec.record_fields import leaves, record_width
 
-__all__ = ["MODULE_NAME", "LINT_WAIVERS", "generate_verilog", "port_description"]
+__all__ = ["MODULE_NAME", "LINT_WAIVERS", "PAYLOAD_RECORDS", "generate_verilog", "port_description"]
 
 MODULE_NAME = "gbump_fragment_pipeline"
+
+# The record (model/spec/record_fields.py) that each structured port carries.
+PAYLOAD_RECORDS = {
+    "state__payload": "bump_state",
+    "frag__payload": "fragment",
+    "color__payload": "color",
+    "palette_data": "palette_entry",
+}
 
 # Verilator -Wall warnings that Amaranth's Verilog output always raises and that
 # do not point at a design fault; docs/rtl.md says why each one is harmless.
@@ -61,7 +68,10 @@ def port_description(cfg) -> dict:
             "width": Shape.cast(member.shape).width,
         }
         if isinstance(member.shape, data.Layout):
-            entry["fields"] = [asdict(leaf) for leaf in leaf_fields(member.shape)]
+            kind = PAYLOAD_RECORDS[entry["name"]]
+            assert entry["width"] == record_width(kind, cfg), f"{entry['name']} is not a {kind} record"
+            entry["record"] = kind
+            entry["fields"] = [leaf.to_json() for leaf in leaves(kind, cfg)]
         ports.append(entry)
     return {
         "module": MODULE_NAME,

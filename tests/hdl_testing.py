@@ -7,9 +7,11 @@ from amaranth.hdl import Cat, Module, Shape, Signal, Value
 from amaranth.sim import Simulator
 
 from gbump.model.config import EngineConfig
-from gbump.model.spec.records import FragmentStream, fragment_dtype, triangle_dtype
+from gbump.model.spec.packing import as_ints, from_ints, pack, unpack
+from gbump.model.spec.record_fields import record_width
+from gbump.model.spec.records import FragmentStream, fill, fragment_dtype, triangle_dtype
 
-__all__ = ["comb_eval", "code_stream", "simulate", "send", "receive", "pack_fields", "unpack_fields", "SMALL"]
+__all__ = ["comb_eval", "code_stream", "simulate", "send", "receive", "payloads", "records_of", "SMALL"]
 
 # A configuration small enough for quick simulation that still exercises every unit:
 # 16-entry power table and palette (cheap reloads), 4 light slots.
@@ -128,29 +130,28 @@ def code_stream(cfg: EngineConfig, seed: int, triangles: int, per_triangle, *, e
             return rng.choice([0, 1, top - 1, top], size=shape)
         return rng.integers(0, top + 1, size=shape)
 
-    tri = np.zeros(triangles, dtype=triangle_dtype(cfg))
-    tri["light"] = signed(cfg.vector_bits, (triangles, n, 3))
-    tri["half"] = signed(cfg.vector_bits, (triangles, n, 3))
-    tri["diffuse_color"] = unsigned(cfg.color_max, (triangles, n, 3))
-    tri["specular_color"] = unsigned(cfg.color_max, (triangles, n, 3))
-    tri["k"] = unsigned((1 << cfg.k_bits) - 1, (triangles, n))
-    tri["enable"] = rng.integers(0, 1 << n, triangles) if enables is None else enables
-    tri["power_table"] = rng.integers(0, tables, triangles)
-    tri["palette"] = rng.integers(0, palettes, triangles)
+    tri = fill("bump_state", np.zeros(triangles, dtype=triangle_dtype(cfg)),
+               light=signed(cfg.vector_bits, (triangles, n, 3)),
+               half=signed(cfg.vector_bits, (triangles, n, 3)),
+               diffuse_color=unsigned(cfg.color_max, (triangles, n, 3)),
+               specular_color=unsigned(cfg.color_max, (triangles, n, 3)),
+               k=unsigned((1 << cfg.k_bits) - 1, (triangles, n)),
+               enable=rng.integers(0, 1 << n, triangles) if enables is None else enables,
+               power_table=rng.integers(0, tables, triangles),
+               palette=rng.integers(0, palettes, triangles))
     total = int(counts.sum())
-    frag = np.zeros(total, dtype=fragment_dtype(cfg))
-    frag["triangle"] = np.repeat(np.arange(triangles), counts)
-    frag["gouraud"] = unsigned(cfg.color_max, (total, 3))
-    frag["texel"] = unsigned(cfg.color_max, (total, 3))
-    frag["normal"] = signed(cfg.normal_bits, (total, 3))
+    frag = fill("fragment", np.zeros(total, dtype=fragment_dtype(cfg)),
+                triangle=np.repeat(np.arange(triangles), counts),
+                gouraud=unsigned(cfg.color_max, (total, 3)),
+                texel=unsigned(cfg.color_max, (total, 3)))
+    normals = signed(cfg.normal_bits, (total, 3))
     for name in ("light_vertex", "half_vertex"):
         if name in tri.dtype.names:
             tri[name] = signed(cfg.vector_bits, (triangles, n, 3, 3))
     if "bary" in frag.dtype.names:
         frag["bary"] = _weights(rng, cfg.interp_frac_bits, total, extreme)
-    unperturbed = rng.random(total) < 0.2
-    frag["normal"][unperturbed] = (0, 0, cfg.normal_one - 1)
-    frag["index"] = rng.integers(0, cfg.palette_entries, total)
+    normals[rng.random(total) < 0.2] = (0, 0, cfg.normal_one - 1)
+    fill("fragment", frag, normal=normals, index=rng.integers(0, cfg.palette_entries, total))
     power = rng.integers(0, 1 << cfg.power_data_bits, (tables, cfg.power_entries))
     palette = signed(cfg.normal_bits, (palettes, cfg.palette_entries, 3))
     palette[:, 0] = (0, 0, cfg.normal_one - 1)
@@ -200,26 +201,11 @@ async def receive(ctx, port, count, rng=None, stall=0.0, cycles=None):
     return got
 
 
-def pack_fields(layout, columns: dict, count: int) -> list[int]:
-    """Payload integers of ``layout`` from per-leaf columns (leaf names as in ``leaf_fields``)."""
-    from gbump.hdl.layouts import leaf_fields
-
-    values = np.zeros(count, dtype=object)
-    for leaf in leaf_fields(layout):
-        column = np.asarray(columns[leaf.name], dtype=np.int64).reshape(count)
-        values = values | ((column & ((1 << leaf.width) - 1)).astype(object) << leaf.offset)
-    return [int(v) for v in values]
+def payloads(kind: str, cfg: EngineConfig, records, **columns) -> list[int]:
+    """The payload integers of records ``kind`` (the packer's words, as a simulator port takes them)."""
+    return as_ints(pack(kind, cfg, records, **columns))
 
 
-def unpack_fields(layout, payloads) -> dict:
-    """Per-leaf int64 columns from payload integers (signed leaves sign-extended)."""
-    from gbump.hdl.layouts import leaf_fields
-
-    values = np.array(list(payloads), dtype=object)
-    out = {}
-    for leaf in leaf_fields(layout):
-        column = ((values >> leaf.offset) & ((1 << leaf.width) - 1)).astype(np.int64)
-        if leaf.signed:
-            column = np.where(column >> (leaf.width - 1), column - (1 << leaf.width), column)
-        out[leaf.name] = column
-    return out
+def records_of(kind: str, cfg: EngineConfig, values) -> dict:
+    """The fields of payload integers of record ``kind`` (the unpacker's columns)."""
+    return unpack(kind, cfg, from_ints(values, record_width(kind, cfg)))

@@ -1,4 +1,4 @@
-"""Payload packing from ports.json, the port map and the build's generated header."""
+"""The one packer of payload words, the port map and the build's generated header."""
 
 import numpy as np
 import pytest
@@ -6,60 +6,86 @@ import pytest
 from gbump.hdl.verilog import port_description
 from gbump.model.config import EngineConfig
 from gbump.model.errors import GbumpError
+from gbump.model.spec.packing import as_ints, from_ints, pack, unpack, words_for
+from gbump.model.spec.record_fields import RECORDS, field_axes, leaves, record_width
 from gbump.testbench.simulation.packing import pack_stream
-from gbump.testbench.simulation.payload import Field, pack, unpack, words_for
 from gbump.testbench.simulation.ports import PortMap
 from gbump.testbench.simulation.protocol import plan_stream
 from gbump.testbench.simulation.stimulus import random_stream
 from gbump.testbench.simulation.verilator.build import cpp_name, header_text
 
 CFG = EngineConfig()
+WIDE = EngineConfig(n_lights=3, normal_source="direct", half_vector="interpolated", light_vector="interpolated",
+                    vector_bits=17, interp_frac_bits=23)
 
 
-def test_fields_round_trip_across_word_boundaries():
-    rng = np.random.default_rng(0)
-    fields = [Field("a", 0, 30, True), Field("b", 30, 5, False), Field("c", 35, 17, True), Field("d", 52, 32, False)]
-    columns = {f.name: rng.integers(f.lowest, f.highest + 1, 500) for f in fields}
-    words = pack(fields, columns, 500, 84, "record")
-    assert words.shape == (500, 3) and words.dtype == np.uint32
-    back = unpack(fields, words)
-    for f in fields:
-        assert np.array_equal(back[f.name], columns[f.name])
+def _random_records(kind, cfg, rng, count):
+    """Random codes over each field's whole range, by the description."""
+    columns = {}
+    for name, axes in field_axes(kind, cfg).items():
+        leaf = next(leaf for leaf in leaves(kind, cfg) if leaf.field == name)
+        lo, hi = (-(1 << (leaf.width - 1)), 1 << (leaf.width - 1)) if leaf.signed else (0, 1 << leaf.width)
+        columns[name] = rng.integers(lo, hi, (count,) + axes)
+    return columns
+
+
+@pytest.mark.parametrize("cfg", [CFG, WIDE], ids=["default", "wide-interpolated"])
+@pytest.mark.parametrize("kind", sorted(RECORDS))
+def test_every_record_round_trips_across_word_boundaries(kind, cfg):
+    columns = _random_records(kind, cfg, np.random.default_rng(0), 300)
+    words = pack(kind, cfg, columns)
+    assert words.shape == (300, words_for(record_width(kind, cfg))) and words.dtype == np.uint32
+    back = unpack(kind, cfg, words)
+    assert back.keys() == columns.keys()
+    for name in columns:
+        assert np.array_equal(back[name], columns[name])
+    assert np.array_equal(from_ints(as_ints(words), record_width(kind, cfg)), words)
+    nothing = pack(kind, cfg, {name: column[:0] for name, column in columns.items()})
+    assert nothing.shape == (0, words.shape[1]) and as_ints(nothing) == []
+    assert all(len(column) == 0 for column in unpack(kind, cfg, nothing).values())
 
 
 def test_packing_matches_a_reference_integer():
-    fields = [Field("x", 0, 4, True), Field("y", 4, 8, False), Field("z", 12, 40, False)]
-    words = pack(fields, {"x": np.array([-3]), "y": np.array([200]), "z": np.array([2**39 + 5])}, 1, 52, "r")
-    value = int.from_bytes(words[0].astype("<u4").tobytes(), "little")
-    assert value == ((-3) & 0xF) | (200 << 4) | ((2**39 + 5) << 12)
+    cfg = EngineConfig(n_lights=1, specular_unit=False, normal_source="direct")
+    record = {"light": np.array([[[-3, 5, 2]]]), "diffuse_color": np.array([[[200, 0, 7]]]),
+              "k": np.array([[256]]), "enable": np.array([1])}
+    (value,) = as_ints(pack("bump_state", cfg, record))
+    vb, cb, kb = cfg.vector_bits, cfg.color_bits, cfg.k_bits
+    expected = ((-3) & (2**vb - 1)) | (5 << vb) | (2 << 2 * vb)
+    expected |= (200 | 7 << 2 * cb) << 3 * vb
+    expected |= 256 << (3 * vb + 3 * cb)
+    expected |= 1 << (3 * vb + 3 * cb + kb)
+    assert value == expected
 
 
-def test_a_value_out_of_its_field_is_an_error_not_a_wrap():
-    with pytest.raises(GbumpError, match=r"fragment 2: field y = 256 does not fit 8 unsigned bits"):
-        pack([Field("y", 0, 8, False)], {"y": np.array([0, 255, 256])}, 3, 8, "fragment")
-    with pytest.raises(GbumpError, match=r"does not fit 4 signed bits"):
-        pack([Field("x", 0, 4, True)], {"x": np.array([-9])}, 1, 4, "state")
+def test_a_value_out_of_its_field_is_an_error_naming_record_index_and_field():
+    colours = {"r": np.array([0, 255, 256]), "g": np.zeros(3, int), "b": np.zeros(3, int)}
+    with pytest.raises(GbumpError, match=r"^color 2: field r = 256 does not fit 8 unsigned bits$"):
+        pack("color", CFG, colours)
+    entry = {"normal": np.array([[0, 0, -(1 << (CFG.normal_bits - 1)) - 1]])}
+    with pytest.raises(GbumpError, match=r"^palette entry 0: field normal\[2\] = -513 does not fit 10 signed bits$"):
+        pack("palette_entry", CFG, entry)
+    with pytest.raises(GbumpError, match=r"^color: the records have no field 'b'$"):
+        pack("color", CFG, {"r": colours["g"], "g": colours["g"]})
 
 
 def test_a_k_code_past_its_width_is_reported_with_the_triangle():
     stream, _ = random_stream(CFG, 50, 4, seed=1)
     stream.triangles["k"][2, 1] = 1 << CFG.k_bits
-    ports = PortMap.from_json(port_description(CFG), CFG)
-    with pytest.raises(GbumpError, match=r"bump state of sent triangle 2: field k_1 = 512 does not fit 9"):
-        pack_stream(stream, plan_stream(stream), ports)
+    with pytest.raises(GbumpError, match=r"^bump state 2: field lights\[1\]\.k = 512 does not fit 9 unsigned bits$"):
+        pack_stream(stream, plan_stream(stream))
 
 
 def test_packed_fragments_carry_their_fields_and_first_bit():
     stream, _ = random_stream(CFG, 300, 7, seed=2)
-    ports = PortMap.from_json(port_description(CFG), CFG)
     plan = plan_stream(stream)
-    packed = pack_stream(stream, plan, ports)
-    back = unpack(ports.payload_fields("frag"), packed.frag)
+    packed = pack_stream(stream, plan)
+    back = unpack("fragment", CFG, packed.frag)
     assert np.array_equal(back["first"], plan.first)
-    assert np.array_equal(back["texel[1]"], stream.fragments["texel"][:, 1])
+    assert np.array_equal(back["texel"], stream.fragments["texel"])
     assert np.array_equal(back["index"], stream.fragments["index"])
-    state = unpack(ports.payload_fields("state"), packed.state)
-    assert np.array_equal(state["half_3[2]"], stream.triangles["half"][plan.state_rows, 3, 2])
+    state = unpack("bump_state", CFG, packed.state)
+    assert np.array_equal(state["half"], stream.triangles["half"][plan.state_rows])
     assert packed.power.shape == (len(stream.power_tables), CFG.power_entries, 1)
 
 
@@ -70,6 +96,11 @@ def test_the_port_map_names_a_missing_port():
         PortMap.from_json(doc, CFG, "ports.json")
     with pytest.raises(GbumpError, match="malformed"):
         PortMap.from_json({"ports": []}, CFG)
+    doc = port_description(CFG)
+    state = next(p for p in doc["ports"] if p["name"] == "state__payload")
+    state["fields"][0]["width"] += 1
+    with pytest.raises(GbumpError, match="fields of port state__payload differ from the bump_state record"):
+        PortMap.from_json(doc, CFG, "ports.json")
 
 
 def test_the_header_uses_verilator_member_names():

@@ -28,7 +28,9 @@ def shape_stream(stream, rng, dark, black, unit_k):
     cfg, tri = stream.cfg, stream.triangles
     tri["enable"][rng.random(len(tri)) < dark] = 0
     for name in ("diffuse_color", "specular_color"):
-        tri[name][rng.random(tri[name].shape[:2]) < black] = 0
+        blacked = rng.random(tri["k"].shape) < black
+        if name in tri.dtype.names:  # the colours of the units the engine has
+            tri[name][blacked] = 0
     ones = rng.random(tri["k"].shape) < unit_k
     tri["k"][ones] = cfg.k_one + rng.integers(-1, 2, np.count_nonzero(ones))
     return stream

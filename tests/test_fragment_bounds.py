@@ -10,7 +10,7 @@ from gbump.model.spec.fragment import (diffuse_intensity, dot_value, fragment_st
                                   power_address, raw_dot, specular_intensity)
 from gbump.model.spec.power_table import power_table
 from gbump.model.spec.quantize import quantize_stream
-from gbump.model.spec.records import FloatFragmentStream, float_fragment_dtype, float_triangle_dtype
+from gbump.model.spec.records import FloatFragmentStream, fill, float_fragment_dtype, float_triangle_dtype
 from gbump.testbench.simulation.stimulus import random_stream, unit
 
 CONFIGS = [
@@ -117,13 +117,9 @@ def aligned_diffuse_stream(cfg, count, rng):
     keep = (np.abs(error).min(axis=1) > 0.45) & (fd > 0.05) & (fd < 1.0 / n)
     normals, lights = normals[keep][:count], lights[keep][:count]
     count = len(normals)
-    tri = np.zeros(count, dtype=float_triangle_dtype(cfg))
-    tri["light"] = lights[:, None, :]
-    tri["half"] = (0.0, 0.0, 1.0)
-    tri["diffuse_color"] = (cfg.color_max - 0.5 - 1e-6) / cfg.color_max
-    tri["k"] = 1.0
-    tri["enable"] = (1 << n) - 1
-    tri["shininess"] = 1.0
+    tri = fill("bump_state", np.zeros(count, dtype=float_triangle_dtype(cfg)), light=lights[:, None, :],
+               half=(0.0, 0.0, 1.0), diffuse_color=(cfg.color_max - 0.5 - 1e-6) / cfg.color_max, k=1.0,
+               enable=(1 << n) - 1, shininess=1.0)
     frag = np.zeros(count, dtype=float_fragment_dtype(cfg))
     frag["triangle"] = np.arange(count)
     frag["texel"] = (cfg.color_max - 1) / cfg.color_max  # a texel below 1.0 rounds

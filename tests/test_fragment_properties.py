@@ -6,7 +6,7 @@ from hypothesis import given, settings, strategies as st
 from gbump.model.config import EngineConfig
 from gbump.model.spec.fixedpoint import mul_unorm
 from gbump.model.spec.fragment import fragment_stage_fixed
-from gbump.model.spec.records import FragmentStream, fragment_dtype, triangle_dtype
+from gbump.model.spec.records import FragmentStream, fill, fragment_dtype, triangle_dtype
 
 configs = st.builds(
     EngineConfig,
@@ -45,11 +45,11 @@ def any_codes_stream(cfg, seed, fragments=64, extreme=False):
     frag["triangle"] = np.sort(rng.integers(0, t, fragments))
     frag["gouraud"] = rng.integers(0, top + 1, (fragments, 3))
     frag["texel"] = rng.integers(0, top + 1, (fragments, 3))
-    frag["normal"] = rng.integers(lo_n, hi_n + 1, (fragments, 3))
-    frag["index"] = rng.integers(0, cfg.palette_entries, fragments)
+    normals = rng.integers(lo_n, hi_n + 1, (fragments, 3))
+    normals[::5] = (0, 0, hi_n)
+    fill("fragment", frag, normal=normals, index=rng.integers(0, cfg.palette_entries, fragments))
     palette = rng.integers(lo_n, hi_n + 1, (cfg.palette_entries, 3))
     palette[0] = (0, 0, hi_n)
-    frag["normal"][::5] = (0, 0, hi_n)
     return FragmentStream(cfg, tri, frag, tables, palette if cfg.normal_source == "palette" else None)
 
 
@@ -138,14 +138,12 @@ def test_interpolating_equal_vertex_vectors_is_the_constant_engine(seed, which):
     stream = any_codes_stream(base, seed)
     tri = np.zeros(len(stream.triangles), dtype=triangle_dtype(cfg))
     frag = np.zeros(len(stream.fragments), dtype=fragment_dtype(cfg))
-    for name in stream.triangles.dtype.names:
-        tri[name] = stream.triangles[name]
-    for name in stream.fragments.dtype.names:
-        frag[name] = stream.fragments[name]
+    fill("bump_state", tri, **{name: stream.triangles[name] for name in stream.triangles.dtype.names})
+    fill("fragment", frag, **{name: stream.fragments[name] for name in stream.fragments.dtype.names})
     for name in ("light", "half"):
         if name + "_vertex" in tri.dtype.names:
-            tri[name + "_vertex"] = tri[name][:, :, None, :]
-            tri[name] = 0  # unused when interpolating: must not leak in
+            assert name not in tri.dtype.names  # the vertex vectors replace the triangle's one
+            tri[name + "_vertex"] = stream.triangles[name][:, :, None, :]
     rng = np.random.default_rng(seed)
     w0 = rng.integers(0, 4097, len(frag))
     w1 = rng.integers(0, 4097 - w0)

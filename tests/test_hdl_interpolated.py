@@ -19,7 +19,6 @@ from amaranth.hdl import Cat, signed, unsigned
 from gbump.__main__ import main
 from gbump.hdl import stages
 from gbump.hdl.blend import BlendingUnit, blend_latency
-from gbump.hdl.layouts import interpolated_vectors
 from gbump.hdl.light_loop import LightLoop
 from gbump.hdl.palette import BumpPalette
 from gbump.hdl.power_table import PowerTable
@@ -29,10 +28,10 @@ from gbump.testbench.gates.verilog_checks import LATCH_CELLS, run_lint, run_synt
 from gbump.model.spec import fragment as model
 from gbump.model.config import EngineConfig
 from gbump.model.spec.fragment import fragment_stage_fixed
+from gbump.model.spec.packing import unpack
+from gbump.model.spec.record_fields import interpolated_vectors
 from gbump.model.spec.records import FragmentStream
 from gbump.testbench.simulation import pysim
-from gbump.testbench.simulation.payload import unpack
-from gbump.testbench.simulation.ports import PortMap
 from gbump.testbench.simulation.stimulus import random_stream
 
 from hdl_testing import SMALL, code_stream, comb_eval
@@ -188,10 +187,11 @@ def test_ports_json_carries_vertex_vectors_and_weights():
     cfg = SMALL.replace(half_vector="interpolated")
     doc = port_description(cfg)
     state, frag = fields_of(doc, "state__payload"), fields_of(doc, "frag__payload")
-    assert {f"half_vertex_3[{j}][{c}]" for j in range(3) for c in range(3)} <= set(state)
-    assert state["half_vertex_3[2][2]"]["width"] == cfg.vector_bits and state["half_vertex_3[2][2]"]["signed"]
-    assert "light_0[2]" in state and not any(name.startswith("half_0") for name in state)
-    assert not any(name.startswith("light_vertex") for name in state)
+    assert {f"lights[3].half_vertex[{j}][{c}]" for j in range(3) for c in range(3)} <= set(state)
+    corner = state["lights[3].half_vertex[2][2]"]
+    assert corner["width"] == cfg.vector_bits and corner["signed"]
+    assert "lights[0].light[2]" in state and not any(name.startswith("lights[0].half[") for name in state)
+    assert not any("light_vertex" in name for name in state)
     for j in range(3):
         assert frag[f"bary[{j}]"]["width"] == cfg.interp_frac_bits + 1 and not frag[f"bary[{j}]"]["signed"]
     width = next(p["width"] for p in doc["ports"] if p["name"] == "frag__payload")
@@ -204,8 +204,8 @@ def test_a_vector_of_an_absent_unit_is_not_interpolated():
     cfg = EngineConfig(n_lights=2, diffuse_unit=False, light_vector="interpolated", normal_source="direct",
                        power_addr_bits=4)
     doc = port_description(cfg)
-    assert not any(name.startswith(("light", "bary")) for name in {**fields_of(doc, "state__payload"),
-                                                                     **fields_of(doc, "frag__payload")})
+    assert not any(name.startswith(("lights[0].light", "bary")) for name in {**fields_of(doc, "state__payload"),
+                                                                               **fields_of(doc, "frag__payload")})
     assert fragment_latency(cfg) == fragment_latency(cfg.replace(light_vector="constant"))
     stream, _ = random_stream(cfg, 40, 3, seed=44)
     check(stream)
@@ -215,15 +215,12 @@ def test_the_packing_places_every_vertex_vector_and_weight():
     cfg = CONFIGS["both-direct"]
     stream = code_stream(cfg, seed=45, triangles=4, per_triangle=3)
     plan, packed = pysim.prepare(stream)
-    ports = PortMap.from_json(port_description(cfg), cfg)
-    state = unpack(ports.payload_fields("state"), packed.state)
+    state = unpack("bump_state", cfg, packed.state)
     sent = stream.triangles[plan.state_rows]
     for name in ("light_vertex", "half_vertex"):
-        for i, j, c in [(0, 0, 0), (1, 2, 1), (3, 1, 2)]:
-            assert np.array_equal(state[f"{name}_{i}[{j}][{c}]"], sent[name][:, i, j, c])
-    frag = unpack(ports.payload_fields("frag"), packed.frag)
-    for j in range(3):
-        assert np.array_equal(frag[f"bary[{j}]"], stream.fragments["bary"][:, j])
+        assert np.array_equal(state[name], sent[name])
+    frag = unpack("fragment", cfg, packed.frag)
+    assert np.array_equal(frag["bary"], stream.fragments["bary"])
 
 
 def test_lint_of_the_default_widths_interpolated_is_clean(tmp_path):

@@ -113,7 +113,7 @@ def test_codes_that_do_not_fit_the_ports_are_rejected():
     cfg = CONFIGS["direct"]
     stream = code_stream(cfg, seed=28, triangles=2, per_triangle=2)
     stream.triangles["k"][1, 0] = 1 << cfg.k_bits
-    with pytest.raises(GbumpError, match="k_0"):
+    with pytest.raises(GbumpError, match=r"bump state 1: field lights\[0\]\.k = "):
         pysim.run(stream)
     stream = code_stream(cfg, seed=28, triangles=2, per_triangle=2)
     stream.triangles["enable"][0] = 1 << cfg.n_lights
@@ -150,7 +150,7 @@ def test_reset_in_the_middle_returns_to_idle_and_restarts_cleanly():
     sim.add_clock(1e-8)
     sim.add_testbench(testbench)
     sim.run()
-    colours = pysim._colors_from(packed, out["colors"])
+    colours = packed.colors_from_ints(out["colors"])
     assert np.array_equal(colours, fragment_stage_fixed(stream))
 
 
@@ -186,4 +186,4 @@ def test_idle_waits_for_every_colour_and_a_late_state_holds_its_fragment():
         assert ctx.get(dut.idle)
 
     simulate(dut, states_in, frags_in, colours_out)
-    assert np.array_equal(pysim._colors_from(packed, out["colors"]), fragment_stage_fixed(stream))
+    assert np.array_equal(packed.colors_from_ints(out["colors"]), fragment_stage_fixed(stream))

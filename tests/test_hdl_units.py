@@ -5,15 +5,16 @@ import pytest
 from amaranth.hdl import Module
 
 from gbump.hdl.blend import BlendingUnit
-from gbump.hdl.layouts import color_layout, normal_fragment_layout, op_layout, state_layout
+from gbump.hdl.layouts import color_layout
 from gbump.hdl.light_loop import LightLoop
 from gbump.hdl.palette import BumpPalette
 from gbump.hdl.power_table import PowerTable
 from gbump.hdl.skid_buffer import SkidBuffer
 from gbump.model.spec import fragment as model
 from gbump.model.config import EngineConfig
+from gbump.model.spec.record_fields import leaves
 
-from hdl_testing import SMALL, pack_fields, receive, send, simulate, unpack_fields
+from hdl_testing import SMALL, payloads, receive, records_of, send, simulate
 
 
 def test_power_table_reads_one_cycle_late_and_holds_without_enable():
@@ -51,11 +52,9 @@ def test_palette_stage_keeps_order_under_stalls():
     nb = cfg.normal_bits
     palette = rng.integers(-(1 << (nb - 1)), 1 << (nb - 1), (cfg.palette_entries, 3))
     count = 80
-    cols = {f"gouraud[{c}]": rng.integers(0, 256, count) for c in range(3)}
-    cols.update({f"texel[{c}]": rng.integers(0, 256, count) for c in range(3)})
-    cols["index"] = rng.integers(0, cfg.palette_entries, count)
-    cols["first"] = rng.integers(0, 2, count)
-    frags = pack_fields(dut.i.payload.shape(), cols, count)
+    cols = {"gouraud": rng.integers(0, 256, (count, 3)), "texel": rng.integers(0, 256, (count, 3)),
+            "index": rng.integers(0, cfg.palette_entries, count), "first": rng.integers(0, 2, count)}
+    frags = payloads("fragment", cfg, cols)
     out = {}
 
     async def producer(ctx):
@@ -71,12 +70,10 @@ def test_palette_stage_keeps_order_under_stalls():
         out["got"] = await receive(ctx, dut.o, count, np.random.default_rng(7), 0.4)
 
     simulate(dut, producer, consumer)
-    got = unpack_fields(normal_fragment_layout(cfg), out["got"])
-    for c in range(3):
-        assert np.array_equal(got[f"normal[{c}]"], palette[cols["index"], c])
-        assert np.array_equal(got[f"gouraud[{c}]"], cols[f"gouraud[{c}]"])
-        assert np.array_equal(got[f"texel[{c}]"], cols[f"texel[{c}]"])
-    assert np.array_equal(got["first"], cols["first"])
+    got = records_of("normal_fragment", cfg, out["got"])
+    assert np.array_equal(got["normal"], palette[cols["index"]])
+    for name in ("gouraud", "texel", "first"):
+        assert np.array_equal(got[name], cols[name])
 
 
 def test_skid_buffer_passes_everything_in_order_and_registers_ready():
@@ -106,24 +103,13 @@ def test_skid_buffer_passes_everything_in_order_and_registers_ready():
 
 def _state_payloads(cfg, triangles):
     """Bump states whose slot i has k = i + 1 and light/half x = 100 + i, to recognise the slot."""
-    n = cfg.n_lights
-    cols = {}
-    for i in range(n):
-        for c in range(3):
-            cols[f"light_{i}[{c}]"] = np.full(len(triangles), 100 + i if c == 0 else c)
-            cols[f"half_{i}[{c}]"] = np.full(len(triangles), -100 - i if c == 0 else -c)
-            cols[f"diffuse_color_{i}[{c}]"] = np.full(len(triangles), 10 * i + c)
-            cols[f"specular_color_{i}[{c}]"] = np.full(len(triangles), 10 * i + c + 5)
-        cols[f"k_{i}"] = np.full(len(triangles), i + 1)
-    cols["enable"] = np.asarray(triangles)
-    layout = state_layout(cfg)
-    names = {leaf.name for leaf in _leaves(layout)}
-    return pack_fields(layout, {k: v for k, v in cols.items() if k in names}, len(triangles))
-
-
-def _leaves(layout):
-    from gbump.hdl.layouts import leaf_fields
-    return leaf_fields(layout)
+    slot, c = np.arange(cfg.n_lights)[:, None], np.arange(3)
+    light = np.where(c == 0, 100 + slot, c)
+    cols = {"light": light, "half": -light, "diffuse_color": 10 * slot + c, "specular_color": 10 * slot + c + 5,
+            "k": np.arange(cfg.n_lights) + 1}
+    count = len(triangles)
+    cols = {name: np.broadcast_to(value, (count,) + value.shape) for name, value in cols.items()}
+    return payloads("bump_state", cfg, cols, enable=np.asarray(triangles))
 
 
 @pytest.mark.parametrize("skip, state_stall", [(False, 0.0), (True, 0.0), (False, 0.8)])
@@ -137,11 +123,9 @@ def test_light_loop_issues_each_enabled_light_once_in_order(skip, state_stall):
     count = len(patterns) * per_triangle
     normals = rng.integers(-300, 300, (count, 3))
     normals[::3] = (0, 0, cfg.normal_one - 1)  # the unperturbed code, first of every triangle
-    cols = {f"normal[{c}]": normals[:, c] for c in range(3)}
-    cols.update({f"gouraud[{c}]": np.arange(count) % 256 for c in range(3)})
-    cols.update({f"texel[{c}]": np.zeros(count, np.int64) for c in range(3)})
-    cols["first"] = (np.arange(count) % per_triangle == 0).astype(np.int64)
-    frags = pack_fields(normal_fragment_layout(cfg), cols, count)
+    cols = {"normal": normals, "gouraud": np.repeat(np.arange(count)[:, None] % 256, 3, axis=1),
+            "texel": np.zeros((count, 3), np.int64), "first": (np.arange(count) % per_triangle == 0).astype(np.int64)}
+    frags = payloads("normal_fragment", cfg, cols)
     enable = np.repeat(patterns, per_triangle)
     unperturbed = np.all(normals == (0, 0, cfg.normal_one - 1), axis=1)
     mask = np.where(unperturbed & skip, 0, enable)
@@ -161,7 +145,7 @@ def test_light_loop_issues_each_enabled_light_once_in_order(skip, state_stall):
         out["ops"] = await receive(ctx, dut.ops, total_ops, cycles=out["cycles"])
 
     simulate(dut, states_in, frags_in, ops_out)
-    ops = unpack_fields(op_layout(cfg), out["ops"])
+    ops = records_of("light_op", cfg, out["ops"])
     if not state_stall:
         # No bubbles: one op per cycle from the first to the last.
         assert np.array_equal(np.diff(out["cycles"]), np.ones(total_ops - 1))
@@ -173,12 +157,11 @@ def test_light_loop_issues_each_enabled_light_once_in_order(skip, state_stall):
         k = ops["k"][start:start + length]
         assert list(k) == ([i + 1 for i in slots] or [0])
         if slots:
-            assert list(ops["light[0]"][start:start + length]) == [100 + i for i in slots]
-            assert list(ops["half[0]"][start:start + length]) == [-100 - i for i in slots]
-            assert list(ops["specular_color[2]"][start:start + length]) == [10 * i + 7 for i in slots]
-        assert all(ops["gouraud[0]"][start:start + length] == frag % 256)
-        for c in range(3):
-            assert all(ops[f"normal[{c}]"][start:start + length] == normals[frag, c])
+            assert list(ops["light"][start:start + length, 0]) == [100 + i for i in slots]
+            assert list(ops["half"][start:start + length, 0]) == [-100 - i for i in slots]
+            assert list(ops["specular_color"][start:start + length, 2]) == [10 * i + 7 for i in slots]
+        assert all(ops["gouraud"][start:start + length, 0] == frag % 256)
+        assert np.all(ops["normal"][start:start + length] == normals[frag])
 
 
 def _blend_with_table(cfg):
@@ -194,24 +177,21 @@ def _blend_with_table(cfg):
 
 def _expected_blend(cfg, ops, table):
     """Colours per fragment from the model's stage functions, op by op (vectorized over ops)."""
-    normals = np.stack([ops[f"normal[{c}]"] for c in range(3)], axis=1)
+    normals = ops["normal"]
     k = ops["k"]
     ends = np.flatnonzero(ops["last"])
     starts = np.flatnonzero(ops["first"])
     acc_d = acc_s = np.zeros((len(ends), 3), dtype=np.int64)
     if cfg.diffuse_unit:
-        light = np.stack([ops[f"light[{c}]"] for c in range(3)], axis=1)
-        fdk = model.modulate_k(cfg, model.diffuse_intensity(cfg, model.raw_dot(normals, light)), k)
-        colour = np.stack([ops[f"diffuse_color[{c}]"] for c in range(3)], axis=1)
+        fdk = model.modulate_k(cfg, model.diffuse_intensity(cfg, model.raw_dot(normals, ops["light"])), k)
+        colour = ops["diffuse_color"]
         acc_d = np.add.reduceat(fdk[:, None] * colour, starts, axis=0)
     if cfg.specular_unit:
-        half = np.stack([ops[f"half[{c}]"] for c in range(3)], axis=1)
-        addr = model.power_address(cfg, model.raw_dot(normals, half))
+        addr = model.power_address(cfg, model.raw_dot(normals, ops["half"]))
         fs = model.specular_intensity(cfg, table[None, :], np.zeros(len(addr), np.intp), addr)
-        colour = np.stack([ops[f"specular_color[{c}]"] for c in range(3)], axis=1)
+        colour = ops["specular_color"]
         acc_s = np.add.reduceat(model.modulate_k(cfg, fs, k)[:, None] * colour, starts, axis=0)
-    g = np.stack([ops[f"gouraud[{c}]"] for c in range(3)], axis=1)[ends]
-    t = np.stack([ops[f"texel[{c}]"] for c in range(3)], axis=1)[ends]
+    g, t = ops["gouraud"][ends], ops["texel"][ends]
     return model.combine_fixed(cfg, g, t, acc_d, acc_s)
 
 
@@ -228,20 +208,20 @@ def test_blending_unit_against_the_model_stage_functions(cfg):
     first[np.concatenate([[0], np.cumsum(lights)[:-1]])] = 1
     last = np.zeros(count, np.int64)
     last[np.cumsum(lights) - 1] = 1
-    layout = op_layout(cfg)
     cols = {"first": first, "last": last, "k": rng.integers(0, 1 << cfg.k_bits, count)}
-    from gbump.hdl.layouts import leaf_fields
-    for leaf in leaf_fields(layout):
-        if leaf.name in cols:
+    drawn = {}
+    for leaf in leaves("light_op", cfg):
+        if leaf.field in cols:
             continue
-        per_fragment = leaf.name.startswith(("normal", "gouraud", "texel"))
+        per_fragment = leaf.field in ("normal", "gouraud", "texel")
         if leaf.signed:
             lo, hi = -(1 << (leaf.width - 1)), 1 << (leaf.width - 1)
         else:
             lo, hi = 0, 1 << leaf.width
         values = rng.integers(lo, hi, len(lights) if per_fragment else count)
-        cols[leaf.name] = np.repeat(values, lights) if per_fragment else values
-    ops_in = pack_fields(layout, cols, count)
+        drawn.setdefault(leaf.field, []).append(np.repeat(values, lights) if per_fragment else values)
+    cols.update({name: np.stack(columns, axis=1) for name, columns in drawn.items()})
+    ops_in = payloads("light_op", cfg, cols)
     table = rng.integers(0, 1 << cfg.power_data_bits, cfg.power_entries)
     m, blend, power = _blend_with_table(cfg)
     out = {}
@@ -260,19 +240,18 @@ def test_blending_unit_against_the_model_stage_functions(cfg):
         out["colours"] = await receive(ctx, blend.color, len(lights), np.random.default_rng(14), 0.3)
 
     simulate(m, producer, consumer)
-    got = unpack_fields(color_layout(cfg), out["colours"])
+    got = records_of("color", cfg, out["colours"])
     colours = np.stack([got[name] for name in ("r", "g", "b")], axis=1)
-    assert np.array_equal(colours, _expected_blend(cfg, unpack_fields(layout, ops_in), table))
+    assert np.array_equal(colours, _expected_blend(cfg, records_of("light_op", cfg, ops_in), table))
 
 
 def test_blending_unit_latency_and_one_op_per_cycle():
     cfg = EngineConfig(n_lights=2, normal_source="direct", specular_unit=False)
     m, blend, _ = _blend_with_table(cfg)
     count = 12
-    cols = {leaf.name: np.zeros(count, np.int64) for leaf in _leaves(op_layout(cfg))}
-    cols["first"] = np.ones(count, np.int64)
-    cols["last"] = np.ones(count, np.int64)
-    ops_in = pack_fields(op_layout(cfg), cols, count)
+    cols = {leaf.field: np.zeros((count, 3), np.int64) for leaf in leaves("light_op", cfg)}
+    cols.update(first=np.ones(count, np.int64), last=np.ones(count, np.int64), k=np.zeros(count, np.int64))
+    ops_in = payloads("light_op", cfg, cols)
     out = {"cycles": []}
 
     async def producer(ctx):

@@ -98,7 +98,7 @@ def _old_words_driver(stream):
                 out["colors"].append(payload)
 
     simulate(dut, inputs, colours, deadline=3 * limit)
-    return out["deadlock"], len(out["colors"]), pysim._colors_from(packed, out["colors"])
+    return out["deadlock"], len(out["colors"]), packed.colors_from_ints(out["colors"])
 
 
 def test_a_driver_to_the_old_words_fails_in_palette_mode_only():

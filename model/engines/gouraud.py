@@ -14,7 +14,7 @@ modes); its arithmetic per fragment follows from the configuration:
 from __future__ import annotations
 
 from gbump.model.config import EngineConfig
-from gbump.model.spec.records import interpolates
+from gbump.model.spec.record_fields import interpolates
 from gbump.model.engines.ops import DOT, LOOKUP, POWER, TEXTURE, OpCount, Ops, interpolated
 
 __all__ = ["NAME", "TITLE", "gouraud_ops"]

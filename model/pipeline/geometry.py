@@ -22,7 +22,7 @@ import numpy as np
 from gbump.model.scene.camera import View
 from gbump.model.config import EngineConfig
 from gbump.model.scene.lighting import opengl_lighting
-from gbump.model.spec.records import float_triangle_dtype
+from gbump.model.spec.records import fill, float_triangle_dtype
 
 __all__ = ["SceneGeometry", "bump_frames", "vertex_colors", "float_bump_states", "triangle_view_vectors",
            "vertex_frames", "vertex_tangents"]
@@ -156,11 +156,10 @@ def float_bump_states(cfg: EngineConfig, geo: SceneGeometry, view: View, scene, 
     specular[:, :used] = (colors[None] * specular_of[:, None])[objects]
     k = np.zeros((count, n_slots))
     k[:, :used] = [light.k for light in lights]
-    tri = np.zeros(count, dtype=float_triangle_dtype(cfg))
-    tri["light"], tri["half"], tri["k"] = light, half, k
-    tri["diffuse_color"], tri["specular_color"] = diffuse, specular
-    tri["enable"] = (1 << len(lights)) - 1
-    tri["shininess"] = np.array([obj.material.shininess for obj in geo.objects])[objects]
+    tri = fill("bump_state", np.zeros(count, dtype=float_triangle_dtype(cfg)),
+               light=light, half=half, k=k, diffuse_color=diffuse, specular_color=specular,
+               enable=(1 << len(lights)) - 1,
+               shininess=np.array([obj.material.shininess for obj in geo.objects])[objects])
     names = tri.dtype.names
     if "light_vertex" in names or "half_vertex" in names:
         _vertex_vectors(tri, geo, view, lights, vertex_frames(geo, tangents), selected)

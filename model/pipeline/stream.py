@@ -14,7 +14,8 @@ from gbump.model.pipeline.color_dda import dda_colors, dda_setup
 from gbump.model.pipeline.geometry import float_bump_states
 from gbump.model.spec.fixedpoint import signed_code, unorm_code
 from gbump.model.spec.quantize import bary_code, quantize_triangles
-from gbump.model.spec.records import float_fragment_dtype, fragment_dtype, interpolates
+from gbump.model.spec.record_fields import interpolates
+from gbump.model.spec.records import float_fragment_dtype, fragment_dtype
 
 __all__ = ["run_starts", "drawn_sources", "triangle_numbers", "float_triangles", "fixed_triangles",
            "fragment_parts", "fixed_fragments", "float_fragments"]

@@ -114,19 +114,19 @@ def cull_lights(cfg: EngineConfig, triangles, power_tables, cos_theta, norm_max,
     tri = triangles.copy()
     n = cfg.n_lights
     enabled = enabled_slots(cfg, tri["enable"])
-    light = decode_signed(tri["light"], cfg.vector_bits)
-    half = decode_signed(tri["half"], cfg.vector_bits)
     cos_theta = np.asarray(cos_theta, dtype=np.float64)
     norm_max = np.asarray(norm_max, dtype=np.float64)
     dead_k = tri["k"] == 0
     diffuse_zero = ~np.full((len(tri), n), cfg.diffuse_unit)
     if cfg.diffuse_unit:
         no_colour = np.all(tri["diffuse_color"] == 0, axis=-1)
+        light = decode_signed(tri["light"], cfg.vector_bits)
         rounds_to_zero = _max_dot(light, cos_theta, norm_max, slack) < half_intensity_lsb(cfg)
         diffuse_zero = no_colour | rounds_to_zero
     specular_zero = ~np.full((len(tri), n), cfg.specular_unit)
     if cfg.specular_unit:
         no_colour = np.all(tri["specular_color"] == 0, axis=-1)
+        half = decode_signed(tri["half"], cfg.vector_bits)
         last = cfg.power_entries - 1
         top = np.clip(_max_dot(half, cos_theta, norm_max, slack), 0.0, 1.0)
         # One address beyond the rounded bound keeps the test safe at a rounding tie.

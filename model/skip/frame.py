@@ -35,7 +35,8 @@ from gbump.model.spec.bounds import fragment_error_bound
 from gbump.model.spec.fast_stage import fast_path_work, fragments_per_triangle
 from gbump.model.spec.fixedpoint import decode_signed, signed_code
 from gbump.model.spec.fragment import enabled_slots, unperturbed_mask
-from gbump.model.spec.records import FragmentStream, interpolates
+from gbump.model.spec.record_fields import interpolates
+from gbump.model.spec.records import FragmentStream
 from gbump.model.skip.cones import cull_lights, half_intensity_lsb, tile_cones, triangle_cones
 
 __all__ = ["TILE", "cone_tile", "MapCones", "map_cones", "triangle_footprints", "cull_frame_lights",

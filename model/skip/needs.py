@@ -14,7 +14,7 @@ import numpy as np
 
 from gbump.model.config import EngineConfig
 from gbump.model.spec.fragment import enabled_slots
-from gbump.model.spec.records import FragmentStream, triangle_dtype
+from gbump.model.spec.records import FragmentStream, fill, fragment_dtype, triangle_dtype
 
 __all__ = ["scene_config", "repack_stream"]
 
@@ -62,4 +62,8 @@ def repack_stream(stream: FragmentStream, reduced: EngineConfig) -> FragmentStre
     palette = stream.palette
     if reduced.normal_source == "palette":
         palette = stream.palettes[:, :reduced.palette_entries]
-    return FragmentStream(reduced, out, stream.fragments, stream.power_tables, palette)
+    frags = stream.fragments
+    if frags.dtype != fragment_dtype(reduced):  # the weights go with the unit of an interpolated vector
+        frags = fill("fragment", np.zeros(len(frags), dtype=fragment_dtype(reduced)),
+                     **{name: frags[name] for name in frags.dtype.names})
+    return FragmentStream(reduced, out, frags, stream.power_tables, palette)

@@ -17,6 +17,7 @@ from dataclasses import asdict, dataclass
 from gbump.model.config import EngineConfig
 from gbump.model.spec.fixedpoint import signed_scale
 from gbump.model.spec.power_table import check_shininess
+from gbump.model.spec.record_fields import interpolates
 
 __all__ = ["StageBounds", "fragment_error_bound", "power_modulus", "dda_error_bound"]
 
@@ -80,7 +81,7 @@ def fragment_error_bound(cfg: EngineConfig, shininess: float, lights: int | None
     # saturates for a unit vector.
     normal = math.sqrt(3.0) * 0.5 / signed_scale(cfg.normal_bits)
     vector = math.sqrt(3.0) * 0.5 / signed_scale(cfg.vector_bits)
-    if "interpolated" in (cfg.light_vector, cfg.half_vector):
+    if interpolates(cfg):
         # Weights off by half an LSB each (the third takes up the other two's
         # error: 2 LSB in all) move a convex combination of unit vectors by at
         # most that much; the result then rounds by half an LSB per component.

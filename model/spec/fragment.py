@@ -163,12 +163,14 @@ def per_light_fields(triangles, n):
     """Contiguous int64 copies of the (few) triangle fields, split per light slot and
     component-major (3, T): ``np.take`` from them is several times faster than
     fancy indexing into the structured array's strided views."""
+    names = triangles.dtype.names
     tri = {name: np.ascontiguousarray(triangles[name], dtype=np.int64) for name in ("enable", "power_table", "palette")}
     for name in ("light", "half", "diffuse_color", "specular_color"):
-        tri[name] = [np.ascontiguousarray(triangles[name][:, i, :].T, dtype=np.int64) for i in range(n)]
+        if name in names:
+            tri[name] = [np.ascontiguousarray(triangles[name][:, i, :].T, dtype=np.int64) for i in range(n)]
     tri["k"] = [np.ascontiguousarray(triangles["k"][:, i], dtype=np.int64) for i in range(n)]
     for name in ("light_vertex", "half_vertex"):
-        if name in triangles.dtype.names:
+        if name in names:
             # (3 vertices, 3 components, T) per light.
             tri[name] = [np.ascontiguousarray(triangles[name][:, i].transpose(1, 2, 0), dtype=np.int64)
                          for i in range(n)]

@@ -13,7 +13,7 @@ from gbump.model.config import EngineConfig
 from gbump.model.errors import GbumpError
 from gbump.model.spec.fixedpoint import signed_code, unorm_code
 from gbump.model.spec.power_table import power_table
-from gbump.model.spec.records import FloatFragmentStream, FragmentStream, fragment_dtype, triangle_dtype
+from gbump.model.spec.records import FloatFragmentStream, FragmentStream, fill, fragment_dtype, triangle_dtype
 
 __all__ = ["quantize_triangles", "quantize_fragments", "quantize_stream", "table_per_shininess", "bary_code"]
 
@@ -39,15 +39,14 @@ def quantize_triangles(cfg: EngineConfig, float_triangles):
     ft = float_triangles
     _finite(ft, "triangle")
     tri = np.zeros(len(ft), dtype=triangle_dtype(cfg))
-    tri["light"] = signed_code(ft["light"], cfg.vector_bits)
-    tri["half"] = signed_code(ft["half"], cfg.vector_bits)
-    tri["diffuse_color"] = unorm_code(ft["diffuse_color"], cfg.color_max)
-    tri["specular_color"] = unorm_code(ft["specular_color"], cfg.color_max)
-    tri["k"] = unorm_code(ft["k"], cfg.k_one)
-    tri["enable"] = ft["enable"]
-    for name in ("light_vertex", "half_vertex"):
+    codes = {"k": unorm_code(ft["k"], cfg.k_one), "enable": ft["enable"]}
+    for name in ("light", "half", "light_vertex", "half_vertex"):
         if name in ft.dtype.names:
-            tri[name] = signed_code(ft[name], cfg.vector_bits)
+            codes[name] = signed_code(ft[name], cfg.vector_bits)
+    for name in ("diffuse_color", "specular_color"):
+        if name in ft.dtype.names:
+            codes[name] = unorm_code(ft[name], cfg.color_max)
+    fill("bump_state", tri, **codes)
     tables, tri["power_table"] = table_per_shininess(cfg, ft["shininess"])
     return tri, tables
 

@@ -1,4 +1,4 @@
-"""The records of the fragment stream: the contract between model and RTL.
+"""The records of the fragment stream as NumPy arrays: the contract between model and RTL.
 
 A rasterizer with the bump engine sends, in order, per triangle one *bump
 state* record and then that triangle's fragments. The same records feed the
@@ -18,11 +18,41 @@ import numpy as np
 
 from gbump.model.config import EngineConfig
 from gbump.model.errors import GbumpError
+from gbump.model.spec.record_fields import field_axes, fields_of, interpolates
 
 __all__ = [
-    "triangle_dtype", "fragment_dtype", "float_triangle_dtype", "float_fragment_dtype",
-    "FragmentStream", "FloatFragmentStream", "check_stream", "interpolates",
+    "record_dtype", "fill", "triangle_dtype", "fragment_dtype", "float_triangle_dtype", "float_fragment_dtype",
+    "FragmentStream", "FloatFragmentStream", "check_stream",
 ]
+
+
+def record_dtype(kind: str, cfg: EngineConfig, form: str = "fixed") -> np.dtype:
+    """The NumPy dtype of record ``kind`` (``model/spec/record_fields.py``) in ``form``
+    ``"fixed"`` (integer codes) or ``"float"`` (float64 quantities).
+
+    A light-slot field has the slot as its first axis; fields the
+    configuration lacks are absent.
+    """
+    types = {f.name: f.dtype if form == "fixed" else f.float_dtype for f in fields_of(kind)}
+    return np.dtype([(name, types[name], axes) for name, axes in field_axes(kind, cfg, form).items()])
+
+
+def fill(kind: str, records: np.ndarray, **columns) -> np.ndarray:
+    """Write each column into the field of that name of ``records`` (of record ``kind``),
+    if the configuration's records have it; return ``records``.
+
+    A writer computes every quantity; the fields an engine lacks (an absent
+    unit's vectors and colours, the palette index in direct mode) are not kept.
+    A name that is no field of ``kind`` in any configuration is an error.
+    """
+    known = {f.name for f in fields_of(kind)}
+    unknown = sorted(set(columns) - known)
+    if unknown:
+        raise ValueError(f"{kind} records have no field {', '.join(unknown)}")
+    for name, value in columns.items():
+        if name in records.dtype.names:
+            records[name] = value
+    return records
 
 
 def triangle_dtype(cfg: EngineConfig) -> np.dtype:
@@ -31,49 +61,25 @@ def triangle_dtype(cfg: EngineConfig) -> np.dtype:
     Fields
     ------
     light, half : int32 (n_lights, 3)
-        L_i and H_i in bump vector space, signed ``vector_bits`` codes.
+        L_i and H_i in bump vector space, signed ``vector_bits`` codes (with the
+        diffuse / specular unit, per triangle).
+    light_vertex, half_vertex : int32 (n_lights, 3 vertices, 3)
+        In their place with ``light_vector`` / ``half_vector = "interpolated"``:
+        the vector at each vertex, interpolated per fragment by its ``bary`` weights.
     diffuse_color, specular_color : uint16 (n_lights, 3)
-        Light colour times the material's diffuse / specular colour, ``color_bits`` codes.
+        Light colour times the material's diffuse / specular colour, ``color_bits``
+        codes (with the diffuse / specular unit).
     k : uint32 (n_lights,)
         Spot/attenuation factor, unsigned ``k_bits`` codes with 1.0 = 2**(k_bits-1);
         codes above 1.0 saturate to 1.0.
     enable : uint16
         Bit i enables light slot i for this triangle.
     power_table : int32
-        Which of the stream's power tables this triangle's shininess uses.
+        Which of the stream's power tables this triangle's shininess uses (model only).
     palette : int32
-        Which of the stream's palettes this triangle's bump map uses (palette mode).
-    light_vertex, half_vertex : int32 (n_lights, 3 vertices, 3)
-        Only with ``light_vector`` / ``half_vector = "interpolated"``: the
-        vector at each vertex, interpolated per fragment by its ``bary`` weights
-        (``light``/``half`` are then unused).
+        Which of the stream's palettes this triangle's bump map uses (model only).
     """
-    n = cfg.n_lights
-    return np.dtype([
-        ("light", np.int32, (n, 3)),
-        ("half", np.int32, (n, 3)),
-        ("diffuse_color", np.uint16, (n, 3)),
-        ("specular_color", np.uint16, (n, 3)),
-        ("k", np.uint32, (n,)),
-        ("enable", np.uint16),
-        ("power_table", np.int32),
-        ("palette", np.int32),
-    ] + _vertex_fields(cfg, np.int32))
-
-
-def _vertex_fields(cfg, dtype):
-    n = cfg.n_lights
-    fields = []
-    if cfg.light_vector == "interpolated":
-        fields.append(("light_vertex", dtype, (n, 3, 3)))
-    if cfg.half_vector == "interpolated":
-        fields.append(("half_vertex", dtype, (n, 3, 3)))
-    return fields
-
-
-def interpolates(cfg: EngineConfig) -> bool:
-    """Whether fragments carry barycentric weights (some vector is interpolated)."""
-    return "interpolated" in (cfg.light_vector, cfg.half_vector)
+    return record_dtype("bump_state", cfg)
 
 
 def fragment_dtype(cfg: EngineConfig) -> np.dtype:
@@ -82,9 +88,9 @@ def fragment_dtype(cfg: EngineConfig) -> np.dtype:
     Fields
     ------
     triangle : int32
-        Index of its triangle's bump state; non-decreasing along the stream.
+        Index of its triangle's bump state; non-decreasing along the stream (model only).
     x, y : int32
-        Pixel position (the frame buffer's, not the RTL's).
+        Pixel position (the frame buffer's; model only).
     gouraud, texel : uint16 (3,)
         Interpolated Gouraud colour and texel, ``color_bits`` codes.
     normal : int32 (3,)
@@ -92,44 +98,21 @@ def fragment_dtype(cfg: EngineConfig) -> np.dtype:
     index : uint16
         Palette index (``normal_source = "palette"``).
     bary : uint32 (3,)
-        Only when a vector is interpolated: the fragment's weights of the three
-        vertices, unsigned with ``interp_frac_bits`` fraction bits, summing to
-        exactly 1.0.
+        Only when a vector in use is interpolated: the fragment's weights of the
+        three vertices, unsigned with ``interp_frac_bits`` fraction bits, summing
+        to exactly 1.0.
     """
-    return np.dtype([
-        ("triangle", np.int32),
-        ("x", np.int32),
-        ("y", np.int32),
-        ("gouraud", np.uint16, (3,)),
-        ("texel", np.uint16, (3,)),
-        ("normal", np.int32, (3,)),
-        ("index", np.uint16),
-    ] + ([("bary", np.uint32, (3,))] if interpolates(cfg) else []))
+    return record_dtype("fragment", cfg)
 
 
 def float_triangle_dtype(cfg: EngineConfig) -> np.dtype:
     """Bump state of one triangle in float64; ``shininess`` replaces the table index."""
-    n = cfg.n_lights
-    return np.dtype([
-        ("light", np.float64, (n, 3)),
-        ("half", np.float64, (n, 3)),
-        ("diffuse_color", np.float64, (n, 3)),
-        ("specular_color", np.float64, (n, 3)),
-        ("k", np.float64, (n,)),
-        ("enable", np.uint16),
-        ("shininess", np.float64),
-    ] + _vertex_fields(cfg, np.float64))
+    return record_dtype("bump_state", cfg, "float")
 
 
 def float_fragment_dtype(cfg: EngineConfig) -> np.dtype:
-    return np.dtype([
-        ("triangle", np.int32),
-        ("x", np.int32),
-        ("y", np.int32),
-        ("gouraud", np.float64, (3,)),
-        ("texel", np.float64, (3,)),
-        ("normal", np.float64, (3,)),
-    ] + ([("bary", np.float64, (3,))] if interpolates(cfg) else []))
+    """One fragment in float64, always with its normal (no palette)."""
+    return record_dtype("fragment", cfg, "float")
 
 
 @dataclass

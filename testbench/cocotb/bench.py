@@ -64,7 +64,7 @@ class PipelineBench:
         self.loader = TableLoader(dut, payloads.power if cfg.specular_unit else [],
                                   payloads.palette if cfg.normal_source == "palette" else [])
         self.sink = ColorSink(dut, self.stalls)
-        self.scoreboard = Scoreboard(stream, packed.color_fields)
+        self.scoreboard = Scoreboard(stream)
         self.monitor = ColorMonitor(dut, self.sink, self.scoreboard)
         self.counters = dict.fromkeys(COUNTERS, 0)
 

@@ -13,10 +13,11 @@ from __future__ import annotations
 import numpy as np
 
 from gbump.model.spec.fragment import fragment_stage_fixed
+from gbump.model.spec.packing import from_ints, unpack
+from gbump.model.spec.record_fields import record_width
 from gbump.model.spec.records import FragmentStream
 
 from gbump.testbench.simulation.coverage import measure_coverage
-from gbump.testbench.simulation.payload import unpack
 from gbump.testbench.simulation.protocol import EngineError, EngineResult
 
 __all__ = ["ColorMonitor", "Scoreboard"]
@@ -53,9 +54,8 @@ class Scoreboard:
         The model's stage statistics of the stream (for coverage).
     """
 
-    def __init__(self, stream: FragmentStream, color_fields):
+    def __init__(self, stream: FragmentStream):
         self.stream = stream
-        self.color_fields = color_fields
         self.stats: dict = {}
         self.expected = fragment_stage_fixed(stream, self.stats)
         self.received: list[int] = []
@@ -71,10 +71,8 @@ class Scoreboard:
 
     def colors(self) -> np.ndarray:
         """(received, 3) uint16 colours of the payloads received so far."""
-        # A colour payload is 3 x color_bits <= 48 bits: one uint64, two words.
-        payloads = np.array(self.received, dtype=np.uint64)
-        words = np.stack([payloads & np.uint64(0xFFFF_FFFF), payloads >> np.uint64(32)], axis=1).astype(np.uint32)
-        columns = unpack(self.color_fields, words)
+        cfg = self.stream.cfg
+        columns = unpack("color", cfg, from_ints(self.received, record_width("color", cfg)))
         return np.stack([columns[c] for c in ("r", "g", "b")], axis=1).astype(np.uint16)
 
     def mismatches(self) -> np.ndarray:

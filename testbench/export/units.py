@@ -23,28 +23,26 @@ from amaranth.hdl import Shape
 from amaranth.lib import data, wiring
 
 from gbump.hdl.blend import BlendingUnit
-from gbump.hdl.layouts import leaf_fields, normal_fragment_layout, op_layout, state_layout
 from gbump.hdl.light_loop import LightLoop
 from gbump.model.spec.fragment import fetch_normals, light_enables, unperturbed_mask
+from gbump.model.spec.packing import pack
+from gbump.model.spec.record_fields import field_axes, leaves, record_width
 from gbump.model.spec.records import FragmentStream
 
 from gbump.testbench.export.hexfiles import hex_lines
-from gbump.testbench.simulation.payload import Field, pack, record_columns
 
-__all__ = ["light_ops", "unit_files", "unit_ports"]
+__all__ = ["UNIT_RECORDS", "light_ops", "unit_files", "unit_ports"]
 
-
-def _fields(layout) -> tuple:
-    return tuple(Field(leaf.name, leaf.offset, leaf.width, leaf.signed) for leaf in leaf_fields(layout))
+# The record (model/spec/record_fields.py) each stream of the light loop and the blending unit carries.
+UNIT_RECORDS = {"state": "bump_state", "frag": "normal_fragment", "ops": "light_op", "color": "color"}
 
 
 def light_ops(stream: FragmentStream) -> tuple[np.ndarray, dict]:
-    """(fragment of each op, op columns by field name of ``op_layout``): every light cycle, in order."""
+    """(fragment of each op, the ``light_op`` records by field name): every light cycle, in order."""
     cfg = stream.cfg
     frags, tris = stream.fragments, stream.triangles
     t = frags["triangle"].astype(np.intp)
-    palette_of = tris["palette"][t] if cfg.normal_source == "palette" else None
-    normals = fetch_normals(cfg, frags, stream.palette, palette_of)
+    normals = _normals(stream)
     skip = unperturbed_mask(cfg, normals) if cfg.skip_unperturbed else np.zeros(len(frags), bool)
     enabled = light_enables(cfg, tris["enable"][t], skip)
     lit_frag, lit_slot = np.nonzero(enabled)
@@ -62,13 +60,9 @@ def light_ops(stream: FragmentStream) -> tuple[np.ndarray, dict]:
     per_op = {"first": first, "last": last, "normal": normals[frag_of],
               "k": np.where(has_light, tri["k"][np.arange(len(slot)), slot], 0),
               "gouraud": frags["gouraud"][frag_of], "texel": frags["texel"][frag_of]}
-    names = {leaf.name.split("[")[0] for leaf in leaf_fields(op_layout(cfg))}
-    for name in names - set(per_op):
+    for name in set(field_axes("light_op", cfg)) - set(per_op):
         per_op[name] = frags[name][frag_of] if name == "bary" else tri[name][np.arange(len(slot)), slot]
-    records = np.zeros(len(frag_of), dtype=[(name, np.int64, np.shape(value)[1:]) for name, value in per_op.items()])
-    for name, value in per_op.items():
-        records[name] = value
-    return frag_of, record_columns(records, _fields(op_layout(cfg)))
+    return frag_of, per_op
 
 
 def unit_ports(component: wiring.Component) -> list:
@@ -79,7 +73,9 @@ def unit_ports(component: wiring.Component) -> list:
             entry = {"name": "__".join(map(str, path)), "direction": "input" if member.flow == wiring.In else "output",
                      "width": Shape.cast(member.shape).width}
             if isinstance(member.shape, data.Layout):
-                entry["fields"] = [f.__dict__ for f in _fields(member.shape)]
+                kind = UNIT_RECORDS[path[0]]
+                entry["record"] = kind
+                entry["fields"] = [leaf.to_json() for leaf in leaves(kind, component.cfg)]
             ports.append(entry)
     return ports
 
@@ -95,17 +91,12 @@ def unit_files(stream: FragmentStream, plan, packed, expected_words, color_width
     """``{relative path: bytes}`` of both units' folders."""
     cfg = stream.cfg
     frag_of, ops = light_ops(stream)
-    op_fields = _fields(op_layout(cfg))
-    op_width = Shape.cast(op_layout(cfg)).width
-    op_words = pack(op_fields, ops, len(frag_of), op_width, "light op")
-    normal_layout = normal_fragment_layout(cfg)
-    frags = stream.fragments.copy() if cfg.normal_source == "direct" else _with_normals(stream)
-    normal_words = pack(_fields(normal_layout), record_columns(frags, _fields(normal_layout),
-                                                               {"first": plan.first.astype(np.int64)}),
-                        len(frags), Shape.cast(normal_layout).width, "fragment")
+    op_width = record_width("light_op", cfg)
+    op_words = pack("light_op", cfg, ops)
+    normal_words = pack("normal_fragment", cfg, stream.fragments, first=plan.first, normal=_normals(stream))
     loop = _unit(LightLoop(cfg), "gbump_light_loop", {
-        "frag.hex": hex_lines(normal_words, Shape.cast(normal_layout).width),
-        "state.hex": hex_lines(packed.state, Shape.cast(state_layout(cfg)).width),
+        "frag.hex": hex_lines(normal_words, record_width("normal_fragment", cfg)),
+        "state.hex": hex_lines(packed.state, record_width("bump_state", cfg)),
         "ops.hex": hex_lines(op_words, op_width),
     })
     blend = {"ops.hex": hex_lines(op_words, op_width), "expected.hex": hex_lines(expected_words, color_width)}
@@ -119,9 +110,8 @@ def unit_files(stream: FragmentStream, plan, packed, expected_words, color_width
     return {**{f"units/light_loop/{k}": v for k, v in loop.items()}, **{f"units/blend/{k}": v for k, v in blend.items()}}
 
 
-def _with_normals(stream: FragmentStream) -> np.ndarray:
-    """The fragments with the palette's normal in ``normal``, as the light loop receives them."""
-    frags = stream.fragments.copy()
-    t = frags["triangle"].astype(np.intp)
-    frags["normal"] = fetch_normals(stream.cfg, frags, stream.palette, stream.triangles["palette"][t])
-    return frags
+def _normals(stream: FragmentStream) -> np.ndarray:
+    """Each fragment's normal as the light loop receives it (the palette's entry in palette mode)."""
+    frags = stream.fragments
+    palette_of = stream.triangles["palette"][frags["triangle"]] if stream.cfg.normal_source == "palette" else None
+    return fetch_normals(stream.cfg, frags, stream.palette, palette_of)

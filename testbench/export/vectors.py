@@ -34,12 +34,13 @@ from gbump.hdl.verilog import MODULE_NAME, generate_verilog, port_description
 from gbump.model.errors import GbumpError
 from gbump.model.files import output_folder, write_bytes
 from gbump.model.spec.fragment import fragment_stage_fixed
+from gbump.model.spec.packing import pack
+from gbump.model.spec.record_fields import leaves
 from gbump.model.spec.records import FragmentStream
 
 from gbump.testbench.export.hexfiles import hex_lines
 from gbump.testbench.export.tb_verilog import LOAD_KEEP, VectorSizes, testbench_text
 from gbump.testbench.export.units import unit_files
-from gbump.testbench.simulation.payload import Field, pack
 from gbump.testbench.simulation.pysim import prepare
 from gbump.testbench.simulation.stalls import StallPattern
 
@@ -74,16 +75,6 @@ def _verilog(cfg) -> dict:
         return {p.name: p.read_bytes() for p in generate_verilog(cfg, tmp)}
 
 
-def _column_words(columns: dict, widths: dict) -> np.ndarray:
-    """uint32 words of unsigned fields packed LSB first, in the order of ``widths``."""
-    offset, fields = 0, []
-    for name, width in widths.items():
-        fields.append(Field(name, offset, width, False))
-        offset += width
-    count = len(next(iter(columns.values())))
-    return pack(fields, columns, count, offset, "vector record"), offset
-
-
 def export_vectors(stream: FragmentStream, out, stalls: StallPattern, source: str) -> list[Path]:
     """Write the vector folder of ``stream`` into ``out``; return the paths written.
 
@@ -96,17 +87,14 @@ def export_vectors(stream: FragmentStream, out, stalls: StallPattern, source: st
     out = output_folder(out)
     plan, packed = prepare(stream)
     ports = {p["name"]: p for p in port_description(cfg)["ports"]}
-    color_fields = {f.name: f for f in packed.color_fields}
+    color_fields = {leaf.name: leaf for leaf in leaves("color", cfg)}
     expected = fragment_stage_fixed(stream)
-    expected_words = pack(packed.color_fields, {c: expected[:, i].astype(np.int64) for i, c in enumerate("rgb")},
-                          len(expected), ports["color__payload"]["width"], "expected colour")
+    expected_words = pack("color", cfg, {c: expected[:, i] for i, c in enumerate("rgb")})
     keep = np.int64(LOAD_KEEP)
-    loads, _ = _column_words({"at": plan.load_at.astype(np.int64),
-                              "power": np.where(plan.load_power >= 0, plan.load_power, keep),
-                              "palette": np.where(plan.load_palette >= 0, plan.load_palette, keep)},
-                             {"at": 32, "power": 16, "palette": 16}) if len(plan.load_at) else (None, 64)
-    pixels, _ = _column_words({"x": stream.fragments["x"].astype(np.int64), "y": stream.fragments["y"].astype(np.int64)},
-                              {"x": 16, "y": 16})
+    loads = pack("table_load", cfg, {"at": plan.load_at, "power": np.where(plan.load_power >= 0, plan.load_power, keep),
+                                     "palette": np.where(plan.load_palette >= 0, plan.load_palette, keep)}
+                 ) if len(plan.load_at) else None
+    pixels = pack("pixel", cfg, stream.fragments)
     frag_width = ports["frag__payload"]["width"]
     first_bit = next(f["offset"] for f in ports["frag__payload"]["fields"] if f["name"] == "first")
     sizes = VectorSizes(

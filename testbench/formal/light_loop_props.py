@@ -14,7 +14,7 @@ fragment is skipped) and asserts:
   previous one's last op leaves, ops are offered exactly while a fragment is
   held, ``first``/``last`` bracket each sequence;
 - each op carries its fragment's normal, Gouraud colour and texel, and the
-  slot's light, half vector, colours and k (k = 0 for the lone op of a
+  slot's vectors (or vertex vectors), colours and k (k = 0 for the lone op of a
   fragment without a light), so no light is skipped, repeated or reordered.
 """
 
@@ -89,12 +89,11 @@ class LightLoopProperties(wiring.Component):
                 Assert(op.normal.as_value() == held.normal.as_value(), "an op with another fragment's normal"),
                 Assert(op.gouraud.as_value() == held.gouraud.as_value(), "an op with another fragment's colour"),
                 Assert(op.texel.as_value() == held.texel.as_value(), "an op with another fragment's texel"),
-                Assert(op.k == _lowest(remaining, [bump[f"k_{i}"] for i in range(n)], 0), "an op with the wrong k"),
+                Assert(op.k == _lowest(remaining, [bump.lights[i].k for i in range(n)], 0), "an op with the wrong k"),
             ]
-            for name, unit_flag in (("light", "diffuse_unit"), ("diffuse_color", "diffuse_unit"),
-                                    ("half", "specular_unit"), ("specular_color", "specular_unit")):
-                if getattr(cfg, unit_flag):
-                    values = [bump[f"{name}_{i}"].as_value() for i in range(n)]
+            for name, _ in bump.lights.shape().elem_shape:
+                if name != "k":
+                    values = [bump.lights[i][name].as_value() for i in range(n)]
                     with m.If(remaining != 0):
                         m.d.comb += Assert(op[name].as_value() == _lowest(remaining, values, values[0]),
                                            f"an op with the wrong slot's {name}")

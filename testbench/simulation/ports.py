@@ -1,11 +1,13 @@
 """The top's ports as an engine needs them, read from ``ports.json``.
 
 ``gbump.hdl.verilog.generate_verilog`` writes ``ports.json`` beside the
-Verilog: every port with its direction and width, and the scalar fields of
-each payload. :class:`PortMap` reads it and names the parts a driver uses:
-the three streams (``state``, ``frag``, ``color``), the two table write
-ports and ``idle``. A port map that lacks a port the configuration needs
-raises :class:`GbumpError` naming it.
+Verilog: every port with its direction and width, and the record and
+scalar fields of each payload. :class:`PortMap` reads it and names the parts
+a driver uses: the three streams (``state``, ``frag``, ``color``), the two
+table write ports and ``idle``. A port map that lacks a port the
+configuration needs, or whose payload fields differ from the record
+description (``model/spec/record_fields.py``) the packer uses, raises
+:class:`GbumpError` naming it.
 """
 
 from __future__ import annotations
@@ -16,8 +18,8 @@ from pathlib import Path
 
 from gbump.model.config import EngineConfig
 from gbump.model.errors import GbumpError
-
-from gbump.testbench.simulation.payload import Field, words_for
+from gbump.model.spec.packing import words_for
+from gbump.model.spec.record_fields import leaves
 
 __all__ = ["Port", "PortMap", "STREAMS"]
 
@@ -31,7 +33,6 @@ class Port:
     name: str
     direction: str
     width: int
-    fields: tuple[Field, ...] = ()
 
     @property
     def words(self) -> int:
@@ -66,15 +67,21 @@ class PortMap:
     @classmethod
     def from_json(cls, doc: dict, cfg: EngineConfig, source: str = "ports.json") -> "PortMap":
         try:
-            ports = {}
-            for p in doc["ports"]:
-                fields = tuple(Field.from_json(f) for f in p.get("fields", ()))
-                ports[p["name"]] = Port(p["name"], str(p["direction"]), int(p["width"]), fields)
+            ports = {p["name"]: Port(p["name"], str(p["direction"]), int(p["width"])) for p in doc["ports"]}
+            records = {p["name"]: (str(p["record"]), list(p["fields"])) for p in doc["ports"] if "record" in p}
             top = str(doc["module"])
         except (KeyError, TypeError, ValueError) as e:
             raise GbumpError(f"{source}: malformed port description: {e!r}") from None
         result = cls(top, ports)
         result._check(cfg, source)
+        for name, (kind, fields) in records.items():
+            try:
+                expected = [leaf.to_json() for leaf in leaves(kind, cfg)]
+            except ValueError as e:
+                raise GbumpError(f"{source}: port {name}: {e}") from None
+            if fields != expected:
+                raise GbumpError(f"{source}: the fields of port {name} differ from the {kind} record "
+                                 "the packer uses (a build of another version?)")
         return result
 
     @property
@@ -89,11 +96,6 @@ class PortMap:
         """``part`` ("valid", "ready", "payload") of stream ``name``."""
         return self.ports[f"{name}__{part}"]
 
-    def payload_fields(self, name: str) -> tuple[Field, ...]:
-        """The payload's scalar fields; a payload without fields is one field of its own name."""
-        port = self.stream(name, "payload")
-        return port.fields or (Field(name, 0, port.width, False),)
-
     def table_data(self, table: str) -> Port:
         return self.ports[f"{table}_data"]
 
@@ -106,6 +108,3 @@ class PortMap:
         missing = [name for name in needed if name not in self.ports]
         if missing:
             raise GbumpError(f"{source}: the top has no port {', '.join(missing)}")
-        frag = {f.name for f in self.payload_fields("frag")}
-        if "first" not in frag:
-            raise GbumpError(f"{source}: the frag payload has no 'first' field")

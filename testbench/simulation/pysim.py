@@ -17,18 +17,15 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
 from amaranth.hdl import ClockDomain, Elaboratable, Module
 from amaranth.sim import Simulator
 
 from gbump.hdl.top import FragmentPipeline
-from gbump.hdl.verilog import port_description
 from gbump.model.config import EngineConfig, require_config
+from gbump.model.spec.packing import as_ints
 from gbump.model.spec.records import FragmentStream
 
 from gbump.testbench.simulation.packing import PackedStream, pack_stream
-from gbump.testbench.simulation.payload import words_for
-from gbump.testbench.simulation.ports import PortMap
 from gbump.testbench.simulation.protocol import COUNTERS, WATCHDOG_CYCLES, DrivePlan, EngineError, EngineResult, plan_stream
 from gbump.testbench.simulation.stalls import StallPattern
 
@@ -49,21 +46,15 @@ class Bench(Elaboratable):
         return m
 
 
-def _rows_to_ints(words) -> list[int]:
-    """Little-endian uint32 payload words, one row per record, as Python integers."""
-    words = np.ascontiguousarray(words, dtype="<u4")
-    return [int.from_bytes(row.tobytes(), "little") for row in words]
-
-
 class _Payloads:
     """A packed stream as the integers the simulator's ports take."""
 
     def __init__(self, packed: PackedStream, plan: DrivePlan):
-        self.frag = _rows_to_ints(packed.frag)
+        self.frag = as_ints(packed.frag)
         self.first = packed.first.astype(bool).tolist()
-        self.state = _rows_to_ints(packed.state)
-        self.power = [_rows_to_ints(table) for table in packed.power]
-        self.palette = [_rows_to_ints(palette) for palette in packed.palette]
+        self.state = as_ints(packed.state)
+        self.power = [as_ints(table) for table in packed.power]
+        self.palette = [as_ints(palette) for palette in packed.palette]
         self.load_at = plan.load_at.tolist()
         self.load_power = plan.load_power.tolist()
         self.load_palette = plan.load_palette.tolist()
@@ -71,9 +62,8 @@ class _Payloads:
 
 def prepare(stream: FragmentStream):
     """The drive plan of ``stream`` and its payloads packed for the pipeline's ports."""
-    ports = PortMap.from_json(port_description(stream.cfg), stream.cfg, "pysim ports")
     plan = plan_stream(stream)
-    return plan, pack_stream(stream, plan, ports)
+    return plan, pack_stream(stream, plan)
 
 
 class PysimDriver:
@@ -234,13 +224,6 @@ class _Wires:
             self._values[name] = value
 
 
-def _colors_from(packed: PackedStream, payloads: list[int]) -> np.ndarray:
-    count = words_for(max(f.offset + f.width for f in packed.color_fields))
-    words = np.array([[(v >> (32 * w)) & 0xFFFF_FFFF for w in range(count)] for v in payloads],
-                     dtype=np.uint32).reshape(len(payloads), count)
-    return packed.colors_from(words)
-
-
 class PysimEngine:
     """Runs fragment streams on a fresh simulation of ``FragmentPipeline(cfg)`` each.
 
@@ -280,7 +263,7 @@ class PysimEngine:
         sim.add_testbench(bench)
         sim.run()
         counters = outcome["counters"]
-        colors = _colors_from(packed, outcome["colors"])
+        colors = packed.colors_from_ints(outcome["colors"])
         return EngineResult(colors, counters["cycles"], self.name, counters, time.perf_counter() - start)
 
 

@@ -33,7 +33,7 @@ from gbump.model.errors import GbumpError
 from gbump.model.spec.records import FragmentStream
 
 from gbump.testbench.simulation.protocol import EngineError
-from gbump.testbench.simulation.pysim import Bench, _colors_from, _Payloads, prepare
+from gbump.testbench.simulation.pysim import Bench, _Payloads, prepare
 
 __all__ = ["ReferenceRun", "reference_run"]
 
@@ -149,7 +149,7 @@ def reference_run(stream: FragmentStream, seed: int = 0, stall: float = 0.3,
     sim.run()
     if len(seen["state"]) != len(states):
         raise EngineError(f"reference driver: the RTL took {len(seen['state'])} bump states, not {len(states)}")
-    return ReferenceRun(_colors_from(packed, seen["colors"]), np.array(seen["frag"]), np.array(seen["state"]),
+    return ReferenceRun(packed.colors_from_ints(seen["colors"]), np.array(seen["frag"]), np.array(seen["state"]),
                         np.array(seen["color"]), first, seen["color"][-1] + 1 if seen["color"] else 0)
 
 

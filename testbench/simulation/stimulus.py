@@ -12,7 +12,7 @@ import numpy as np
 from gbump.model.config import EngineConfig
 from gbump.model.spec.palette import build_palette
 from gbump.model.spec.quantize import quantize_stream
-from gbump.model.spec.records import FloatFragmentStream, FragmentStream, float_fragment_dtype, float_triangle_dtype
+from gbump.model.spec.records import FloatFragmentStream, fill, float_fragment_dtype, float_triangle_dtype
 
 __all__ = ["unit", "random_float_stream", "random_stream"]
 
@@ -33,18 +33,18 @@ def random_float_stream(cfg: EngineConfig, fragments: int, triangles: int, seed:
     rng = np.random.default_rng(seed)
     n = cfg.n_lights
     tri = np.zeros(triangles, dtype=float_triangle_dtype(cfg))
-    tri["light"] = unit(rng.normal(size=(triangles, n, 3)))
-    tri["half"] = unit(rng.normal(size=(triangles, n, 3)))
-    tri["diffuse_color"] = rng.uniform(0, color_max, (triangles, n, 3))
-    tri["specular_color"] = rng.uniform(0, color_max, (triangles, n, 3))
-    tri["k"] = 1.0
-    tri["enable"] = rng.integers(0, 1 << n, triangles)
-    tri["shininess"] = rng.choice(np.asarray(shininess, dtype=np.float64), triangles)
-    for name, centre in (("light_vertex", "light"), ("half_vertex", "half")):
+    light = unit(rng.normal(size=(triangles, n, 3)))
+    half = unit(rng.normal(size=(triangles, n, 3)))
+    columns = dict(light=light, half=half,
+                   diffuse_color=rng.uniform(0, color_max, (triangles, n, 3)),
+                   specular_color=rng.uniform(0, color_max, (triangles, n, 3)),
+                   k=1.0, enable=rng.integers(0, 1 << n, triangles),
+                   shininess=rng.choice(np.asarray(shininess, dtype=np.float64), triangles))
+    for name, centre in (("light_vertex", light), ("half_vertex", half)):
         if name in tri.dtype.names:
             # Vertex vectors spread around the triangle's own vector, as on a curved surface.
-            spread = tri[centre][:, :, None, :] + rng.normal(scale=0.3, size=(triangles, n, 3, 3))
-            tri[name] = unit(spread)
+            columns[name] = unit(centre[:, :, None, :] + rng.normal(scale=0.3, size=(triangles, n, 3, 3)))
+    fill("bump_state", tri, **columns)
     frag = np.zeros(fragments, dtype=float_fragment_dtype(cfg))
     frag["triangle"] = np.sort(rng.integers(0, triangles, fragments))
     frag["x"] = rng.integers(0, 1 << 12, fragments)

@@ -104,7 +104,7 @@ class VerilatorEngine:
         if stream.cfg != self.cfg:
             raise ValueError("the stream's configuration is not the engine's")
         plan = plan_stream(stream)
-        packed = pack_stream(stream, plan, self.ports)
+        packed = pack_stream(stream, plan)
         n = len(stream.fragments)
         colors = np.zeros((n, self.ports.stream("color", "payload").words), dtype=np.uint32)
         # Contiguous copies that stay referenced until the call returns.
