@@ -69,3 +69,34 @@ def test_palette_small_maps_are_exact_and_encoding_is_nearest():
 def test_palette_rejects_nan():
     with pytest.raises(GbumpError, match="NaN"):
         build_palette(EngineConfig(), np.full((4, 4, 3), np.nan))
+
+
+def test_grouping_equals_unique_through_hash_collisions():
+    from gbump.model.spec.palette import _groups
+
+    rng = np.random.default_rng(3)
+    for n, values in ((16, 16), (500, 40), (3000, 2900)):   # the first fills every slot: collisions
+        rows = rng.integers(0, values, (n, 1)) * np.array([[7, -3, 1]]) + rng.integers(0, 2, (n, 3))
+        first, group, counts = _groups(rows.astype(np.int64).view(np.uint64))
+        assert np.array_equal(rows[first][group], rows)
+        assert len(first) == len(np.unique(rows, axis=0)) and counts.sum() == n
+        assert np.array_equal(counts, np.bincount(group))
+
+
+def test_palette_of_repeated_and_distinct_normals_as_by_whole_rows():
+    # The palette made once per distinct normal is the one made from every texel.
+    from gbump.model.spec.palette import _spherical_kmeans, _UNPERTURBED
+
+    rng = np.random.default_rng(5)
+    cfg = EngineConfig(palette_index_bits=5)
+    tile = rng.normal(size=(12, 12, 3)) * [0.3, 0.3, 1]
+    normals = np.tile(tile, (6, 6, 1))
+    normals[:3] = rng.normal(size=(3, 72, 3)) * [0.3, 0.3, 1] + [0, 0, 2]
+    pal = build_palette(cfg, normals)
+    flat = normals.reshape(-1, 3) / np.linalg.norm(normals.reshape(-1, 3), axis=1, keepdims=True)
+    distinct, weights = np.unique(np.round(flat, 9), axis=0, return_counts=True)
+    distinct /= np.linalg.norm(distinct, axis=1, keepdims=True)
+    centres = _spherical_kmeans(distinct, weights.astype(np.float64), 32, False, 24, 1)
+    assert not np.any(distinct @ _UNPERTURBED > 1 - 1e-12)
+    assert np.array_equal(pal.normals, centres)
+    assert np.array_equal(pal.indices.reshape(-1), encode_normals(centres, flat))

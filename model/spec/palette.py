@@ -60,11 +60,23 @@ def encode_normals(palette_normals, normals, chunk: int = 1 << 14):
 @shown("palette build")
 def build_palette(cfg: EngineConfig, normal_map, iterations: int = 24, seed: int = 1) -> Palette:
     """Cluster ``normal_map`` (…, 3, unit vectors) into ``cfg.palette_entries`` orientations."""
-    flat = np.asarray(normal_map, dtype=np.float64).reshape(-1, 3)
-    if len(flat) == 0 or not np.all(np.isfinite(flat)):
+    raw = np.asarray(normal_map, dtype=np.float64).reshape(-1, 3)
+    if len(raw) == 0 or not np.all(np.isfinite(raw)):
         raise GbumpError("normal map for the palette is empty or holds NaN/infinite values")
+    # Every per-normal step runs once per distinct normal (bit for bit; a 4096² map of sphere
+    # caps has 20 times fewer), and ``texel`` spreads the results back to the texels exactly.
+    unique, texel, counts = _groups(np.ascontiguousarray(raw).view(np.uint64))
+    flat = raw[unique]
     flat = flat / np.linalg.norm(flat, axis=1, keepdims=True)
-    distinct, weights = np.unique(np.round(flat, 9), axis=0, return_counts=True)
+    # The distinct normals at 1e-9: ``np.round(flat, 9)`` is rint(flat·1e9)/1e9, so equal
+    # rounded rows are equal integer rows (−0 and 0 alike, as np.unique compares them).
+    steps = np.rint(flat * 1e9).astype(np.int64)
+    first, group, _ = _groups(steps.view(np.uint64))
+    weights = np.bincount(group, weights=counts, minlength=len(first)).astype(np.int64)
+    order = np.lexsort(steps[first].T[::-1])   # np.unique's order: by x, then y, then z
+    # A member's own rounding, whose zeros keep their sign (np.unique keeps one member's row).
+    distinct = np.round(flat[first[order]], 9)
+    weights = weights[order]
     distinct = distinct / np.linalg.norm(distinct, axis=1, keepdims=True)
     size = cfg.palette_entries
     keep_flat = bool(np.any(distinct @ _UNPERTURBED > 1 - 1e-12))
@@ -77,9 +89,9 @@ def build_palette(cfg: EngineConfig, normal_map, iterations: int = 24, seed: int
         others = centres[centres @ _UNPERTURBED < 1 - 1e-12]
         centres = np.vstack([_UNPERTURBED, others])[:size]
     padded = np.vstack([centres, np.repeat(centres[:1], size - len(centres), axis=0)])
-    index = encode_normals(padded, flat)
+    index = _encode_groups(padded, flat, first, group)
     cos = np.clip(np.einsum("ij,ij->i", flat, padded[index]), -1.0, 1.0)
-    angles = np.degrees(np.arccos(cos))
+    index, angles = index.take(texel), np.degrees(np.arccos(cos)).take(texel)
     dtype = np.uint8 if size <= 256 else np.uint16
     return Palette(
         normals=padded,
@@ -88,6 +100,70 @@ def build_palette(cfg: EngineConfig, normal_map, iterations: int = 24, seed: int
         mean_error_deg=float(angles.mean()),
         max_error_deg=float(angles.max()),
     )
+
+
+# Normals that round alike differ by at most 1e-9 a component, their dot products with a unit
+# palette orientation by less than 2e-9: a lead larger than this keeps the group's nearest entry.
+_SAFE_LEAD = 1e-8
+
+
+def _encode_groups(palette_normals, flat, first, group, chunk: int = 1 << 14):
+    """``encode_normals(palette_normals, flat)``, evaluated once per group of normals that round
+    alike where one entry leads the group's first normal by more than any member can differ;
+    the other groups' normals are encoded one by one."""
+    centres = np.asarray(palette_normals, dtype=np.float64).T
+    best = np.empty(len(first), np.int64)
+    lead = np.full(len(first), np.inf)
+    for start in range(0, len(first), chunk):
+        dots = flat[first[start:start + chunk]] @ centres
+        rows = np.arange(len(dots))
+        best[start:start + chunk] = top = np.argmax(dots, axis=1)
+        if dots.shape[1] > 1:
+            value = dots[rows, top]
+            dots[rows, top] = -np.inf
+            lead[start:start + chunk] = value - dots.max(axis=1)
+    index = best.take(group)
+    close = np.flatnonzero((lead <= _SAFE_LEAD).take(group))
+    if len(close):
+        index[close] = encode_normals(palette_normals, flat[close])
+    return index
+
+
+def _groups(rows, salt: int = 0):
+    """(first row of each group of equal rows, each row's group, each group's size) of uint64 rows.
+
+    A hash table in arrays instead of ``np.unique(axis=0)``'s sort of whole
+    rows (52 s on a 4096² map): each row's hash picks a slot, some row of the
+    slot represents it, and the rows equal to their slot's representative
+    are grouped with it. Which row represents a slot does not matter; the
+    rows that differ from theirs (hash collisions) are grouped again with
+    another hash (``salt``), and by a sort after eight rounds.
+    """
+    n = len(rows)
+    bits = np.ascontiguousarray(rows)
+    key = (bits[:, 0] + np.uint64(salt)) * np.uint64(0x9E3779B97F4A7C15)
+    key ^= (key >> np.uint64(29)) ^ (bits[:, 1] * np.uint64(0xBF58476D1CE4E5B9))
+    key ^= (key >> np.uint64(31)) ^ (bits[:, 2] * np.uint64(0x94D049BB133111EB))
+    key ^= key >> np.uint64(32)
+    slots = 1 << max(n - 1, 1).bit_length()
+    slot = (key & np.uint64(slots - 1)).astype(np.intp)
+    owner = np.zeros(slots, np.intp)
+    owner[slot] = np.arange(n)
+    rep = owner.take(slot)
+    alike = np.all(bits.take(rep, axis=0) == bits, axis=1)
+    first = np.flatnonzero(alike & (rep == np.arange(n)))
+    number = np.zeros(n, np.int64)
+    number[first] = np.arange(len(first))
+    group = number.take(rep)
+    if not alike.all():
+        odd = np.flatnonzero(~alike)
+        if salt < 8:
+            head, where, _ = _groups(bits[odd], salt + 1)   # another hash: fewer collide each time
+        else:
+            _, head, where = np.unique(bits[odd], axis=0, return_index=True, return_inverse=True)
+        group[odd] = len(first) + where.reshape(-1)
+        first = np.concatenate([first, odd[head]])
+    return first, group, np.bincount(group, minlength=len(first))
 
 
 _CLUSTER_POINTS = 1 << 14  # k-means runs on at most this many distinct normals
