@@ -61,7 +61,7 @@ def run(args) -> int:
     visible = args.engine == GOURAUD and args.mode == "fixed" and not args.compare
     with task(f"render {scene.name}") as bar:
         if visible:
-            result = render_visible(prepared, args.size, skip=not args.no_skip, progress=bar.update)
+            result = render_visible(prepared, args.size, skip=not args.no_skip, progress=bar.update, keep=False)
         else:
             frame = build_frame(prepared, size=args.size, progress=bar.update)
     if not visible:

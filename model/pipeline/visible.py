@@ -38,12 +38,13 @@ __all__ = ["render_visible"]
 
 
 
-def render_visible(prepared, size, skip: bool = False, progress=None) -> RenderResult:
+def render_visible(prepared, size, skip: bool = False, progress=None, keep: bool = True) -> RenderResult:
     """The ``fixed`` image of ``render_frame(build_frame(prepared, size=size), "fixed", skip)``.
 
     ``stats["fragments"]`` counts the stream's fragments, ``stats["shaded"]``
     those the model shaded; ``colors`` and ``xy`` are the shaded ones', in
-    stream order, and ``stream`` is None. With ``skip_unperturbed`` the skip
+    stream order (``keep``; otherwise empty, for the image alone in less
+    memory), and ``stream`` is None. With ``skip_unperturbed`` the skip
     report needs every fragment's normal, so the whole stream is made.
     """
     if prepared.cfg.skip_unperturbed:
@@ -76,7 +77,7 @@ def render_visible(prepared, size, skip: bool = False, progress=None) -> RenderR
     stage = fragment_stage_fast if skip else fragment_stage_fixed
 
     def shade(batch):
-        return _shade(scan, stream, rank, dda, stage, image, owner, zbuf, batch)
+        return _shade(scan, stream, rank, dda, stage, image, owner, zbuf, batch, keep)
 
     if len(batches) > 1 and workers.jobs() > 1:
         parts = list(workers.pool().map(shade, batches))
@@ -84,20 +85,20 @@ def render_visible(prepared, size, skip: bool = False, progress=None) -> RenderR
         parts = [shade(batch) for batch in batches]
     _share(timings, time.perf_counter() - start, parts)
     del batches, owner, zbuf
-    colors = np.concatenate([p[0] for p in parts]) if parts else np.zeros((0, 3), np.uint16)
-    pix = np.concatenate([p[1] for p in parts]) if parts else np.zeros(0, np.int64)
-    stats["shaded"] = int(len(pix))
     counts = (per_source[used], np.zeros(len(used), np.int64))
-    shaded = (np.bincount(np.concatenate([p[2] for p in parts]) if parts else np.zeros(0, np.int64),
-                          minlength=len(used)), counts[1])
+    shaded = (sum((p[2] for p in parts), np.zeros(len(used), np.int64)), counts[1])
+    stats["shaded"] = int(shaded[0].sum())
+    colors = np.concatenate([np.zeros((0, 3), np.uint16)] + [p[0] for p in parts])
+    pix = np.concatenate([np.zeros(0, np.int64)] + [p[1] for p in parts])
+    del parts
     start = time.perf_counter()
     image = image.reshape(height, width, 3)
     add_time(timings, "compose", start)
     timings["frame"] = sum(timings.values())
     scan.stats = stats
     stats["skip"] = frame_skip_report(scan, reference, stream if skip else None, cull, counts, shaded)
-    y = (pix // width).astype(np.int32)
-    xy = ((pix - y.astype(np.int64) * width).astype(np.int32), y)
+    y = pix // width
+    xy = ((pix - y * width).astype(np.uint16), y.astype(np.uint16))   # sides are at most 16384
     return RenderResult("fixed", scan.size, image, None, None, colors, background, cfg.color_max, stats, timings, xy)
 
 
@@ -124,9 +125,10 @@ def _last_writers(scan, progress):
     return zbuf, owner, per_source, steps, batches
 
 
-def _shade(scan, stream, rank, dda, stage, image, owner, zbuf, batch):
-    """Colours, pixels, stream triangles and (stream, fragment) seconds of one batch's visible
-    fragments, whose colours are written into ``image``."""
+def _shade(scan, stream, rank, dda, stage, image, owner, zbuf, batch, kept):
+    """Colours and pixels (``kept``; else empty), shaded fragments per stream triangle and
+    (stream, fragment) seconds of one batch's visible fragments, whose colours are written into
+    ``image``."""
     start = time.perf_counter()
     width = scan.size[0]
     spans, row, x = batch
@@ -148,7 +150,10 @@ def _shade(scan, stream, rank, dda, stage, image, owner, zbuf, batch):
     made = time.perf_counter()
     colors = stage(part)
     image[pix] = colors
-    return colors, pix, triangle, (made - start, time.perf_counter() - made)
+    shaded = np.bincount(triangle, minlength=len(stream.triangles))
+    if not kept:
+        colors, pix = colors[:0], pix[:0]
+    return colors, pix, shaded, (made - start, time.perf_counter() - made)
 
 
 def _share(timings, seconds, parts):
