@@ -20,9 +20,11 @@ MAX_FRAME_SIDE = 16384          # pixels, either side of a frame
 MAX_MAP_SIDE = 4096             # texels, either side of a procedural bump map (its ``size``)
 
 _BASE = 200 << 20               # the interpreter, NumPy, OpenImageIO and the scene's own tables
-# torus-spheres at 1024x768 and 2048x1536: 62 bytes per pixel (frame buffers, one batch of
-# fragments at a time, shading only what reaches the frame buffer).
-_FRAME_BYTES_PER_PIXEL = 80
+# bench-torus at 4096² and 8192² (0.97 and 2.19 GB peak): 24.3 bytes per pixel (depth, last
+# writer and image buffers, each stream fragment's span and column) over 0.56 GB, which is the
+# process and one batch's working set on each of two threads.
+_FRAME_BYTES_PER_PIXEL = 25
+_FRAME_BATCH = 384 << 20
 # A sphere of 256x256 and 512x512 segments: 644 bytes per triangle (geometry, bump frames, set-up).
 _MESH_BYTES_PER_TRIANGLE = 700
 # sphere-caps at 1024² and 2048²: 114 bytes per texel (heights, normals, palette encoding).
@@ -37,7 +39,7 @@ def gib(n_bytes: float) -> str:
 
 def frame_memory(width: int, height: int) -> int:
     """Peak bytes of rendering one frame of ``width`` x ``height``."""
-    return _BASE + _FRAME_BYTES_PER_PIXEL * width * height
+    return _BASE + _FRAME_BATCH + _FRAME_BYTES_PER_PIXEL * width * height
 
 
 def mesh_memory(triangles: int) -> int:
