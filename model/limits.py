@@ -22,9 +22,11 @@ MAX_MAP_SIDE = 4096             # texels, either side of a procedural bump map (
 _BASE = 200 << 20               # the interpreter, NumPy, OpenImageIO and the scene's own tables
 # bench-torus at 4096² and 8192² (0.97 and 2.19 GB peak): 24.3 bytes per pixel (depth, last
 # writer and image buffers, each stream fragment's span and column) over 0.56 GB, which is the
-# process and one batch's working set on each of two threads.
+# process and one batch's working set on each of two threads: at most 384 MiB, and no more than
+# a frame's worth of candidate pixels in a smaller frame (192 bytes each).
 _FRAME_BYTES_PER_PIXEL = 25
 _FRAME_BATCH = 384 << 20
+_BATCH_BYTES_PER_PIXEL = 192
 # A sphere of 256x256 and 512x512 segments: 644 bytes per triangle (geometry, bump frames, set-up).
 _MESH_BYTES_PER_TRIANGLE = 700
 # sphere-caps at 1024² and 2048²: 114 bytes per texel (heights, normals, palette encoding).
@@ -39,7 +41,8 @@ def gib(n_bytes: float) -> str:
 
 def frame_memory(width: int, height: int) -> int:
     """Peak bytes of rendering one frame of ``width`` x ``height``."""
-    return _BASE + _FRAME_BATCH + _FRAME_BYTES_PER_PIXEL * width * height
+    pixels = width * height
+    return _BASE + min(_FRAME_BATCH, _BATCH_BYTES_PER_PIXEL * pixels) + _FRAME_BYTES_PER_PIXEL * pixels
 
 
 def mesh_memory(triangles: int) -> int:
