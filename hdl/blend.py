@@ -35,8 +35,10 @@ class BlendingUnit(wiring.Component):
        vertex vectors and the fragment's weights, nine products per vector;
     1. B·L and B·H, exact;
     2. clamp and round to U1.f (diffuse), power-table address (specular; the
-       table's read register is this stage's register), k saturated to 1.0;
-    3. modulation by k;
+       table's read register is this stage's register, beside the address's
+       interpolation weight), k saturated to 1.0;
+    3. (interpolating power tables) the interpolation between two entries, and
+       modulation by k;
     4. multiplication by the light's colour and accumulation, diffuse and
        specular apart; ``first`` restarts the sums;
     5. the sums onto the Gouraud colour (first half of ``combine_fixed``);
@@ -61,6 +63,8 @@ class BlendingUnit(wiring.Component):
         Read port of the power table (specular unit only).
     power_data : In
         The table entry, one cycle after ``power_addr`` (specular unit only).
+    power_next : In
+        The entry after it (interpolating power tables only).
     busy : Out(1)
         An op or a colour is in the unit.
     """
@@ -78,6 +82,8 @@ class BlendingUnit(wiring.Component):
                 "power_addr": Out(cfg.power_addr_bits),
                 "power_data": In(cfg.power_data_bits),
             })
+            if cfg.power_weight_frac:
+                members["power_next"] = In(cfg.power_data_bits)
         super().__init__(members)
 
     @property
@@ -132,15 +138,24 @@ class BlendingUnit(wiring.Component):
         })
 
         fd = {"diffuse_intensity": stages.diffuse_intensity(cfg, s1.diffuse_dot)} if "diffuse" in units else {}
-        s2 = register("intensity", {**carried, "k": cfg.k_bits, **{key: intensity for key in fd}},
-                      {**carry(s1), "k": stages.saturate_k(cfg, s1.k), **fd})
+        weight = {}
         if "specular" in units:
             # The power table's read register is stage 2's specular intensity: it loads when s2 does.
-            m.d.comb += [self.power_en.eq(advance), self.power_addr.eq(stages.power_address(cfg, s1.specular_dot))]
+            # An interpolating read keeps the address's fraction bits, the weight, beside it.
+            address = stages.power_address(cfg, s1.specular_dot)
+            w = cfg.power_weight_frac
+            m.d.comb += [self.power_en.eq(advance), self.power_addr.eq(address[w:])]
+            if w:
+                weight = {"specular_weight": address[:w]}
+        s2 = register("intensity", {**carried, "k": cfg.k_bits, **{key: intensity for key in fd},
+                                    **{key: len(value) for key, value in weight.items()}},
+                      {**carry(s1), "k": stages.saturate_k(cfg, s1.k), **fd, **weight})
 
         def intensity_of(unit):
             if unit == "diffuse":
                 return s2.diffuse_intensity
+            if weight:
+                return stages.specular_intensity(cfg, self.power_data, self.power_next, s2.specular_weight)
             return stages.specular_intensity(cfg, self.power_data)
 
         s3 = register("modulated", {**carried, **{f"{unit}_modulated": intensity for unit in units}}, {

@@ -10,13 +10,13 @@ unit decides where the pipeline registers go.
 
 from __future__ import annotations
 
-from amaranth.hdl import Cat, Mux, Value
+from amaranth.hdl import Cat, Const, Mux, Value
 
 from gbump.model.config import EngineConfig
 
 __all__ = [
     "round_shift", "mul_unorm", "at_most", "positive_part", "raw_dot", "dot_value", "diffuse_intensity",
-    "power_address", "specular_intensity", "saturate_k", "modulate_k", "sum_onto",
+    "power_address", "log_position", "specular_intensity", "interpolate_power", "saturate_k", "modulate_k", "sum_onto",
     "lit_colour", "final_colour", "interpolate_vector",
 ]
 
@@ -89,19 +89,65 @@ def diffuse_intensity(cfg: EngineConfig, dot) -> Value:
 
 
 def power_address(cfg: EngineConfig, dot) -> Value:
-    """``round(max(B·H, 0) · (2**a - 1))`` saturated to the last entry.
+    """The power-table address with ``power_weight_frac`` fraction bits, saturated to the last entry.
 
-    The product by ``2**a - 1`` is a shift and one subtractor.
+    ``linear``: ``round(max(B·H, 0) · (2**a - 1))``, the product by ``2**a - 1``
+    a shift and one subtractor. ``log``: :func:`log_position` of
+    ``1 - min(max(B·H, 0), 1)``.
     """
+    F, w = cfg.dot_frac_bits, cfg.power_weight_frac
     x = positive_part(dot_value(cfg, dot))
-    scaled = x.shift_left(cfg.power_addr_bits) - x
-    last = cfg.power_entries - 1
-    return at_most(round_shift(scaled.as_unsigned(), cfg.dot_frac_bits), last)[:cfg.power_addr_bits]
+    if cfg.power_addressing == "linear":
+        scaled = x.shift_left(cfg.power_addr_bits) - x
+        addr = round_shift(scaled.as_unsigned(), F - w)
+    else:
+        y = (1 << F) - at_most(x, 1 << F)
+        addr = log_position(cfg, y.as_unsigned()[:F + 1])
+    last = (cfg.power_entries - 1) << w
+    return at_most(addr, last)[:cfg.power_addr_bits + w]
 
 
-def specular_intensity(cfg: EngineConfig, entry) -> Value:
-    """A power-table entry U1.(d-1) widened to U1.f without loss (wires only)."""
+def _shifted(value, shift: int) -> Value:
+    """``value >> shift``, a left shift for a negative ``shift``: wires only."""
+    value = Value.cast(value)
+    return value.shift_right(shift) if shift >= 0 else value.shift_left(-shift)
+
+
+def log_position(cfg: EngineConfig, y) -> Value:
+    """The octave-scale position of y (F fraction bits, at most 1.0), w fraction bits, rounded.
+
+    A priority multiplexer on y's leading one selects the octave and the bits
+    below that one (wires), and one adder rounds; as the model's ``log_position``.
+    """
+    F, m, w = cfg.dot_frac_bits, cfg.power_mantissa_bits, cfg.power_weight_frac
+    base = F - cfg.power_octaves + 1
+    y = Value.cast(y)
+    width = m + w + 1
+    # The octave above the top bit of y as a constant beside the bits below it; higher leads win.
+    position = Cat(_shifted(y[:base], base - m - w - 1)[:width], Const(0, cfg.power_octave_bits + 1))
+    for e in range(1, cfg.power_octaves + 1):
+        lead = base + e - 1
+        below = _shifted(y[:lead], lead - m - w - 1)[:width] if lead else Const(0, width)
+        position = Mux(y[lead], Cat(below, Const(e, cfg.power_octave_bits + 1)), position)
+    return (position + 1).shift_right(1)
+
+
+def specular_intensity(cfg: EngineConfig, entry, following=None, weight=None) -> Value:
+    """``fs`` in U1.f from the power-table read: the entry widened without loss (wires only),
+    or, interpolating, :func:`interpolate_power` between it and the following entry."""
+    if cfg.power_weight_frac:
+        return interpolate_power(cfg, entry, following, weight)
     return Value.cast(entry).shift_left(cfg.intensity_frac_bits - cfg.power_data_bits + 1)
+
+
+def interpolate_power(cfg: EngineConfig, entry, following, weight) -> Value:
+    """``round(entry + weight · (following - entry))``: one subtractor, one multiply, two adders."""
+    w = cfg.power_weight_frac
+    entry = Value.cast(entry)
+    # The difference of two unsigned entries, read as signed: a table need not be monotone.
+    step = (Value.cast(following) - entry).as_signed()
+    mixed = entry.shift_left(w) + Value.cast(weight) * step
+    return round_shift(mixed.as_unsigned(), cfg.power_data_bits - 1 + w - cfg.intensity_frac_bits)[:cfg.intensity_bits]
 
 
 def saturate_k(cfg: EngineConfig, k) -> Value:

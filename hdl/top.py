@@ -114,6 +114,8 @@ class FragmentPipeline(wiring.Component):
                 power_table.r_addr.eq(blend.power_addr),
                 blend.power_data.eq(power_table.r_data),
             ]
+            if cfg.power_weight_frac:
+                m.d.comb += blend.power_next.eq(power_table.r_next)
 
         wiring.connect(m, wiring.flipped(self.state), light_loop.state)
         wiring.connect(m, light_loop.ops, blend.ops)

@@ -16,11 +16,14 @@ from pathlib import Path
 from gbump.model.errors import ConfigError
 from gbump.model.files import input_file, write_text
 
-__all__ = ["EngineConfig", "require_config", "NORMAL_SOURCES", "PIPELINE_ORDERS", "VECTOR_MODES"]
+__all__ = ["EngineConfig", "require_config", "NORMAL_SOURCES", "PIPELINE_ORDERS", "VECTOR_MODES", "POWER_INTERPS",
+           "POWER_ADDRESSINGS"]
 
 NORMAL_SOURCES = ("palette", "direct")
 PIPELINE_ORDERS = ("diffuse-texture-specular", "texture-blend")
 VECTOR_MODES = ("constant", "interpolated")
+POWER_INTERPS = ("nearest", "linear")
+POWER_ADDRESSINGS = ("linear", "log")
 
 
 def _int(lo, hi, doc):
@@ -44,6 +47,9 @@ _DEFAULTS = {
     "intensity_frac_bits": 10,
     "power_addr_bits": 8,
     "power_data_bits": 9,
+    "power_interp": "nearest",
+    "power_addressing": "linear",
+    "power_weight_bits": 6,
     "k_bits": 9,
     "color_bits": 8,
     "diffuse_unit": True,
@@ -77,6 +83,9 @@ class EngineConfig:
     intensity_frac_bits: int = _int(4, 16, "fraction bits of the diffuse/specular intensities (U1.f)")
     power_addr_bits: int = _int(2, 12, "power-table address width; 2**bits entries")
     power_data_bits: int = _int(2, 17, "power-table entry width, unsigned, 1.0 = 2**(bits-1)")
+    power_interp: str = _choice(POWER_INTERPS, "power-table read: the nearest entry, or linear between two adjacent ones")
+    power_addressing: str = _choice(POWER_ADDRESSINGS, "power-table address: linear in B·H, or log (octaves of 1 - B·H)")
+    power_weight_bits: int = _int(1, 12, "fraction bits of the interpolation weight (power_interp = linear)")
     k_bits: int = _int(2, 17, "spot/attenuation factor k width, unsigned, 1.0 = 2**(bits-1)")
     color_bits: int = _int(4, 12, "colour channel width, unsigned, 1.0 = 2**bits - 1")
     diffuse_unit: bool = _bool("elaborate the diffuse blending unit")
@@ -108,6 +117,10 @@ class EngineConfig:
             raise ConfigError(
                 f"EngineConfig.power_data_bits must be at most intensity_frac_bits + 1 "
                 f"= {self.intensity_frac_bits + 1}, not {self.power_data_bits}")
+        if self.power_addressing == "log" and self.power_octaves - 1 > self.dot_frac_bits:
+            raise ConfigError(
+                f"EngineConfig.power_addressing = 'log' needs normal_bits + vector_bits - 2 = {self.dot_frac_bits} "
+                f"to be at least the {self.power_octaves - 1} octaves above the last one")
         if not (self.diffuse_unit or self.specular_unit):
             raise ConfigError("EngineConfig needs at least one of diffuse_unit and specular_unit to be true")
 
@@ -143,6 +156,25 @@ class EngineConfig:
     @property
     def power_entries(self) -> int:
         return 1 << self.power_addr_bits
+
+    @property
+    def power_weight_frac(self) -> int:
+        """Fraction bits of a power-table address: the interpolation weight's, 0 for the nearest entry."""
+        return self.power_weight_bits if self.power_interp == "linear" else 0
+
+    @property
+    def power_octave_bits(self) -> int:
+        """Log addressing: address bits that count octaves of 1 - B·H (the rest count steps inside one)."""
+        return min(3, self.power_addr_bits - 1)
+
+    @property
+    def power_octaves(self) -> int:
+        return 1 << self.power_octave_bits
+
+    @property
+    def power_mantissa_bits(self) -> int:
+        """Log addressing: address bits of the step inside an octave."""
+        return self.power_addr_bits - self.power_octave_bits
 
     @property
     def power_one(self) -> int:

@@ -23,6 +23,8 @@ CONFIGS = {
                                           pipeline_order="texture-blend", skip_unperturbed=True,
                                           power_addr_bits=5, k_bits=5),
     "palette-skip": SMALL.replace(skip_unperturbed=True, n_lights=2, color_bits=6, power_data_bits=7),
+    "interpolated-power": SMALL.replace(power_interp="linear", power_weight_bits=5),
+    "log-power": SMALL.replace(normal_source="direct", power_addressing="log", power_interp="linear", n_lights=2),
 }
 
 

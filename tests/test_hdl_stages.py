@@ -84,25 +84,56 @@ def test_raw_dot(cfg):
     assert max(abs(got["dot"])) < 1 << (cfg.dot_bits - 1)
 
 
-def test_diffuse_intensity_and_power_address(cfg):
+def test_diffuse_intensity(cfg):
     dots = dot_values(cfg, np.random.default_rng(2))
-    got = comb_eval(lambda x: {"fd": stages.diffuse_intensity(cfg, x["dot"]),
-                               "addr": stages.power_address(cfg, x["dot"])},
+    got = comb_eval(lambda x: {"fd": stages.diffuse_intensity(cfg, x["dot"])},
                     {"dot": signed(cfg.dot_bits)}, {"dot": dots})
     assert np.array_equal(got["fd"], model.diffuse_intensity(cfg, dots))
+    assert got["fd"].max() == cfg.intensity_one
+
+
+GENERATORS = [(interp, addressing) for interp in ("nearest", "linear") for addressing in ("linear", "log")]
+
+
+def log_steps(cfg, rng):
+    """Dot products at and beside the log scale's octave and step boundaries, and near 1.0."""
+    F = cfg.dot_frac_bits
+    y = np.concatenate([[1 << p for p in range(F + 1)], rng.integers(0, 1 << F, 40),
+                        (1 << rng.integers(0, F + 1, 60)) + rng.integers(-3, 4, 60)])
+    x = np.clip((1 << F) - y, 0, 1 << F)
+    # Raw dots whose rescaled value lands on x or next to it (the rescale is monotone).
+    raw = np.floor(x / (1 + 2.0 ** -(cfg.normal_bits - 1) + 2.0 ** -(cfg.vector_bits - 1))).astype(np.int64)
+    return np.concatenate([raw - 1, raw, raw + 1])
+
+
+@pytest.mark.parametrize("generator", GENERATORS, ids=["-".join(g) for g in GENERATORS])
+def test_power_address(cfg, generator):
+    interp, addressing = generator
+    cfg = cfg.replace(power_interp=interp, power_addressing=addressing)
+    rng = np.random.default_rng(2)
+    dots = np.concatenate([dot_values(cfg, rng), log_steps(cfg, rng)])
+    # pysim compiles the log scale's multiplexers slowly, once per lane: few lanes.
+    got = comb_eval(lambda x: {"addr": stages.power_address(cfg, x["dot"])},
+                    {"dot": signed(cfg.dot_bits)}, {"dot": dots}, lanes=2 if addressing == "log" else 32)
     assert np.array_equal(got["addr"], model.power_address(cfg, dots))
-    assert got["fd"].max() == cfg.intensity_one and got["addr"].max() == cfg.power_entries - 1
+    assert got["addr"].max() == (cfg.power_entries - 1) << cfg.power_weight_frac
+    assert got["addr"].min() == 0
 
 
-def test_specular_intensity(cfg):
-    entries = np.arange(1 << cfg.power_data_bits)
-    if len(entries) > 4096:
-        entries = np.concatenate([entries[:2048], entries[-2048:]])
-    got = comb_eval(lambda x: {"fs": stages.specular_intensity(cfg, x["e"])},
-                    {"e": unsigned(cfg.power_data_bits)}, {"e": entries})
-    expected = model.specular_intensity(cfg, entries[None, :], np.zeros(len(entries), np.intp),
-                                        np.arange(len(entries)))
-    assert np.array_equal(got["fs"], expected)
+@pytest.mark.parametrize("weight_bits", [1, 12])
+def test_interpolate_power(cfg, weight_bits):
+    cfg = cfg.replace(power_interp="linear", power_weight_bits=weight_bits)
+    rng = np.random.default_rng(7)
+    d, w = cfg.power_data_bits, cfg.power_weight_frac
+    top = (1 << d) - 1
+    corners = np.array([0, 1, cfg.power_one - 1, cfg.power_one, top])
+    e0, e1, t = (a.ravel() for a in np.meshgrid(corners, corners, [0, 1, (1 << w) - 1]))
+    entry = np.concatenate([e0, rng.integers(0, top + 1, 300)])
+    following = np.concatenate([e1, rng.integers(0, top + 1, 300)])
+    weight = np.concatenate([t, rng.integers(0, 1 << w, 300)])
+    got = comb_eval(lambda x: {"fs": stages.interpolate_power(cfg, x["e"], x["f"], x["w"])},
+                    {"e": unsigned(d), "f": unsigned(d), "w": unsigned(w)}, {"e": entry, "f": following, "w": weight})
+    assert np.array_equal(got["fs"], model.interpolate_power(cfg, entry, following, weight))
 
 
 def test_modulate_k(cfg):

@@ -40,7 +40,7 @@ def add_arguments(parser):
 def run(args) -> int:
     from gbump.model.spec.frame_bounds import frame_error_bound
     from gbump.model.image_io import check_image_output, write_image
-    from gbump.model.metrics import compare_images, error_image
+    from gbump.model.metrics import compare_images, error_image, json_ready
     from gbump.model.pipeline.prepare import prepare_scene
     from gbump.model.pipeline.render import build_frame, render_frame
     from gbump.model.pipeline.visible import render_visible
@@ -85,9 +85,7 @@ def run(args) -> int:
         other = render_frame(frame, args.compare)
         a_max = result.color_max if result.mode == "fixed" else None
         b_max = other.color_max if args.compare == "fixed" else None
-        metrics = compare_images(result.image, other.image, a_max, b_max)
-        if math.isinf(metrics["psnr_db"]):
-            metrics["psnr_db"] = None  # equal images; JSON has no infinity
+        metrics = json_ready(compare_images(result.image, other.image, a_max, b_max, result.covered()))
         report["compare"] = {"mode": args.compare, **metrics}
         if {result.mode, args.compare} == {"fixed", "float"}:
             bound = frame_error_bound(cfg, scene, result.stats["dda_max_steps"])
@@ -111,7 +109,11 @@ def _print(report):
         c = report["compare"]
         bound = f", bound {c['bound_lsb']:.2f}" if "bound_lsb" in c else ""
         psnr = "inf" if c["psnr_db"] is None else f"{c['psnr_db']:.2f}"
-        print(f"against {c['mode']}: PSNR {psnr} dB, max {c['max_abs_lsb']:.2f} LSB{bound}, "
+        print(f"against {c['mode']}, whole frame: PSNR {psnr} dB, max {c['max_abs_lsb']:.2f} LSB{bound}, "
               f"mean {c['mean_abs_lsb']:.3f} LSB, {c['differing_pixels']} of {c['pixels']} pixels differ")
+        k = c["covered"]
+        psnr = "inf" if k["psnr_db"] is None else f"{k['psnr_db']:.2f}"
+        print(f"against {c['mode']}, covered pixels ({k['pixels']}): PSNR {psnr} dB, max {k['max_abs_lsb']:.2f} LSB, "
+              f"mean {k['mean_abs_lsb']:.3f} LSB")
     if "out" in report:
         print(f"wrote {report['out']}")

@@ -85,7 +85,7 @@ def compare_engines(prepared, size, engines=None) -> Comparison:
 
 def _row(name, title, result, ideal, ops, other_lights, state, seconds):
     a_max = result.color_max if result.mode == "fixed" else None
-    metrics = compare_images(result.image, ideal.image, a_max, None)
+    metrics = compare_images(result.image, ideal.image, a_max, None, result.covered())
     return EngineRow(name, title, result, metrics, ops, other_lights, state, seconds)
 
 

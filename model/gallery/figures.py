@@ -194,7 +194,7 @@ def render_panel(panel: Panel, base: EngineConfig, size) -> PanelResult:
         reference = render_frame(frame, "ideal")
     else:
         reference = render_frame(build_frame(prepare_scene(scene, ref_cfg), size=size), "ideal")
-    metrics = compare_images(engine.image, reference.image, engine.color_max, None)
+    metrics = compare_images(engine.image, reference.image, engine.color_max, None, engine.covered())
     metrics.update(claims(engine, reference))
     error = error_image(engine.image, reference.image, engine.color_max, None)
     return PanelResult(panel, engine, reference, error, metrics)

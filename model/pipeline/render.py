@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gbump.model.metrics import coverage_mask
 from gbump.model.scene.camera import View, make_view
 from gbump.model.pipeline import workers
 from gbump.model.pipeline.color_dda import dda_max_steps
@@ -118,6 +119,10 @@ class RenderResult:
     stats: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
     xy: tuple = ()
+
+    def covered(self) -> np.ndarray:
+        """(height, width) booleans: the pixels some fragment reached (the objects, not the background)."""
+        return coverage_mask(self.image.shape, self.xy)
 
     def recompose(self, colors) -> np.ndarray:
         """The image with these per-fragment colours (e.g. the RTL's) in place of the model's."""

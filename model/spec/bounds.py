@@ -14,12 +14,14 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
+import numpy as np
+
 from gbump.model.config import EngineConfig
 from gbump.model.spec.fixedpoint import signed_scale
 from gbump.model.spec.power_table import check_shininess
 from gbump.model.spec.record_fields import interpolates
 
-__all__ = ["StageBounds", "fragment_error_bound", "power_modulus", "dda_error_bound"]
+__all__ = ["StageBounds", "fragment_error_bound", "power_modulus", "specular_profile", "dda_error_bound"]
 
 
 @dataclass(frozen=True)
@@ -28,13 +30,16 @@ class StageBounds:
     vector: float        # |V_q - V| for L and H
     dot: float           # |B_q·V_q - B·V|
     diffuse: float       # |fd_q - fd|
-    specular: float      # |fs_q - fs|
+    specular: float      # |fs_q - fs|, at its worst value (fs near 1)
     diffuse_term: float  # one light's |fd_q k_q Ld_q - fd k Ld|
     specular_term: float
+    diffuse_sum: float   # the diffuse sum of the enabled lights (alone; classic order: both sums)
+    specular_sum: float  # the specular sum, each light's error coupled to its intensity
     lit: float           # diffuse sum on the Gouraud colour, after rounding (or both sums, classic order)
     textured: float      # after the texture modulation (paper order)
     output: float        # final colour
     output_lsb: float    # the same in output codes
+    lights: int          # enabled lights the bound is for
 
     def as_dict(self):
         return asdict(self)
@@ -42,29 +47,168 @@ class StageBounds:
 
 def power_modulus(shininess: float, delta: float) -> float:
     """``sup |u**s - v**s|`` over u, v in [0, 1] with ``|u - v| <= delta``."""
-    s = check_shininess(shininess)
-    delta = min(max(delta, 0.0), 1.0)
-    if s == 0:
-        return 0.0
-    if s >= 1:
-        return 1.0 - (1.0 - delta) ** s
-    return delta ** s
+    return float(_modulus(check_shininess(shininess), 0.0, 1.0, np.asarray(delta, dtype=np.float64)))
 
 
-def _sum_bound(intensity_errors, color_error):
-    """Error of ``Σ_j I_j c_j`` (before saturation) with |ΔI_j| <= E_j, |Δc_j| <= e.
+def _modulus(s, lo, hi, delta):
+    """``sup |u**s - v**s|`` over u, v in [lo, hi] ∩ [0, 1] with ``|u - v| <= delta`` (arrays).
 
-    A term's error is at most ``E_j c_j + e I_j`` (plus ``E_j e`` from using the
-    quantized colour). Outside saturation ``Σ I_j c_j <= 1``; maximising the
-    linear form under that constraint puts each term at a corner (c_j = 1 or
-    I_j = 1), which gives ``Σ max(E_j, e) + max_j min(E_j, e)``. Saturation
-    cannot add error, as ``min(·, 1)`` is 1-Lipschitz and both sides clamp.
+    ``x**s`` is monotone, convex for s >= 1 and concave below: the largest
+    difference over a fixed distance sits at the top end, or at the bottom end.
     """
-    if not intensity_errors:
-        return 0.0
-    return (sum(max(E, color_error) for E in intensity_errors)
-            + max(min(E, color_error) for E in intensity_errors)
-            + sum(E * color_error for E in intensity_errors))
+    lo, hi = np.clip(lo, 0.0, 1.0), np.clip(hi, 0.0, 1.0)
+    delta = np.clip(delta, 0.0, None)
+    if s == 0:
+        return np.zeros(np.broadcast(lo, hi, delta).shape)
+    if s >= 1:
+        return hi ** s - np.maximum(lo, hi - delta) ** s
+    return np.minimum(hi, lo + delta) ** s - lo ** s
+
+
+def _chord_error(s, u, v):
+    """``sup |chord - x**s|`` on each segment [u, v]: the error of linear interpolation of exact samples.
+
+    The largest gap is where the slope ``s x**(s-1)`` equals the chord's.
+    """
+    if s in (0.0, 1.0):
+        return np.zeros(len(u))
+    slope = (v ** s - u ** s) / (v - u)
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        x = np.clip(np.nan_to_num((slope / s) ** (1.0 / (s - 1.0)), nan=0.0, posinf=1.0), u, v)
+    return np.abs(u ** s + slope * (x - u) - x ** s)
+
+
+# Relative and absolute slack on float64 evaluations of the bound's closed forms.
+_EPS = 1e-12
+
+
+_GRID = 1 << 15   # intervals of B·H on which the specular profile is evaluated
+_BINS = 1 << 10   # intervals of fs on which the profile is handed to the sum
+
+
+def specular_profile(cfg: EngineConfig, shininess: float, dot_error: float):
+    """The power-table read's error against the float fs, as a function of fs.
+
+    Returns ``(least_float, least_fixed, bound)``: on each interval of a fine
+    grid of the float B·H, the least float fs, the least fixed fs, and a
+    bound on ``|fs_q - fs|`` for every fragment whose float B·H lies in it.
+    ``docs/numerics.md`` ("The specular generator") derives it: the address
+    reads a sample (or interpolates between two) within ``reach`` of the
+    float B·H, so the error is the power function's change over that reach,
+    plus the interpolation's chord error on the steps in reach, plus the
+    entry's and the result's roundings.
+    """
+    from gbump.model.spec.power_table import power_samples
+
+    s = check_shininess(shininess)
+    samples = np.sort(power_samples(cfg))
+    lo, hi = samples[:-1], samples[1:]
+    x = np.linspace(0.0, 1.0, _GRID + 1)
+    a, b = x[:-1], x[1:]
+    f = lambda t: np.clip(t, 0.0, 1.0) ** s  # noqa: E731
+    if cfg.power_interp == "linear":
+        reach = dot_error + (hi - lo).max() * 2.0 ** -(cfg.power_weight_frac + 1)
+        chord = _range_max(_chord_error(s, lo, hi), np.searchsorted(hi, a - reach, "left"),
+                           np.searchsorted(lo, b + reach, "right") - 1)
+    else:
+        step = np.maximum(np.append(hi - lo, 0.0), np.insert(hi - lo, 0, 0.0))   # steps beside each sample
+        reach = dot_error + _range_max(step, np.searchsorted(samples, a - dot_error, "left") - 1,
+                                       np.searchsorted(samples, b + dot_error, "right")) / 2
+        chord = 0.0
+    # x**s is convex or concave: its change over a reach r, up or down from x (clamped
+    # to [0, 1]), is monotone in x between the kinks x = r and x = 1 - r, so its
+    # largest value on [a, b] is at an end or a kink.
+    change = 0.0
+    for x in (a, b, np.clip(reach, a, b), np.clip(1.0 - reach, a, b)):
+        change = np.maximum(change, np.maximum(f(x + reach) - f(x), f(x) - f(x - reach)))
+    bound = chord + change
+    if samples[0] > 0:
+        # Below the lowest sample (log addressing) the address saturates at it.
+        low = a <= samples[0] + dot_error
+        bound = np.where(low, np.maximum(bound, np.maximum(f(samples[0]) - f(a), f(b) - f(samples[0]))), bound)
+    entry = 2.0 ** -cfg.power_data_bits if s != 0 else 0.0
+    shift = cfg.power_data_bits - 1 + cfg.power_weight_frac - cfg.intensity_frac_bits
+    rounding = 2.0 ** -(cfg.intensity_frac_bits + 1) if shift > 0 else 0.0
+    bound = bound * (1 + _EPS) + entry + rounding + _EPS
+    return f(a), np.maximum(f(a) - bound, 0.0), bound
+
+
+def _range_max(values, first, last):
+    """``max(values[first:last + 1])`` per query (indices clipped into range): a sparse table."""
+    values = np.asarray(values, dtype=np.float64)
+    first = np.clip(first, 0, len(values) - 1)
+    last = np.maximum(first, np.clip(last, 0, len(values) - 1))
+    levels = [values]
+    while (1 << len(levels)) <= len(values):
+        prev, half = levels[-1], 1 << (len(levels) - 1)
+        levels.append(np.maximum(prev[:-half], prev[half:]))
+    k = np.floor(np.log2(last - first + 1)).astype(np.int64)
+    out = np.zeros(len(first))
+    for level in np.unique(k):
+        rows = k == level
+        out[rows] = np.maximum(levels[level][first[rows]], levels[level][last[rows] - (1 << level) + 1])
+    return out
+
+
+def _envelope(least, bound):
+    """The error at intensity v is at most the largest bound whose least intensity is at most v:
+    a non-decreasing step function of v, as its value on each of ``_BINS`` intervals of v."""
+    order = np.argsort(least, kind="stable")
+    ranked, worst = least[order], np.maximum.accumulate(bound[order])
+    edges = np.linspace(0.0, 1.0, _BINS + 1)
+    # Bin j holds v in [edges[j], edges[j+1]): every point whose least value is below its top.
+    upto = np.searchsorted(ranked, edges[1:], "left") - 1
+    values = np.where(upto >= 0, worst[np.maximum(upto, 0)], 0.0)
+    values[-1] = worst[-1]
+    return edges[:-1], values
+
+
+def _sum_error(kinds, color_error):
+    """Error of a sum of light terms ``Σ I_j c_j`` under ``Σ I_j c_j <= budget``, as a function of the budget.
+
+    ``kinds`` lists, per light, its intensity error as a step function of the
+    intensity (``(v, e)``: at most ``e[i]`` on ``[v[i], v[i+1])``). A term
+    errs by at most ``E(I) (c + e_c) + e_c I`` (``e_c`` the colour's
+    quantization). For any λ >= 0 the sum's error is at most
+    ``λ·budget + Σ_j max over (c, I) of [term_j - λ c I]`` (the constraint's
+    Lagrangian); the least over a grid of λ is the bound. Each light's error
+    so counts only as far as its intensity and colour fit under the budget:
+    n lights near fs = 1 saturate the sum long before each reaches its worst.
+    """
+    lambdas = np.concatenate([[0.0], np.geomspace(1e-7, 10.0, 600)])[:, None]
+    dual = np.zeros(len(lambdas))
+    for v, e in kinds:
+        # The term is linear in c, and in I between steps: both ends of every step.
+        v, e = np.concatenate([v, np.append(v[1:], 1.0)]), np.concatenate([e, e])
+        lit = (e * (1 + color_error) + color_error * v - lambdas * v).max(axis=1)    # c = 1
+        dark = (e * color_error + color_error * v).max()                            # c = 0
+        dual += np.maximum(lit, dark)
+    return lambda budget: float((lambdas[:, 0] * budget + dual).min()) if kinds else 0.0
+
+
+def _saturating_sum_error(floats, fixeds, color_error):
+    """The error of ``min(Σ, 1)`` for lights whose errors are given on the float side and on the fixed side.
+
+    With S the float sum and S' the fixed one: if both are at most 1.0, the
+    error is at most either side's bound for budget 1. If only S' exceeds 1.0,
+    the error ε = 1 - S is at most the float side's bound for the budget
+    S = 1 - ε, so ε is at most the crossing of ε and that bound (bisection);
+    the same on the other side. Both above 1.0: no error.
+    """
+    sides = [_sum_error(kinds, color_error) for kinds in (floats, fixeds)]
+
+    def crossing(bound):
+        lo, hi = 0.0, min(bound(1.0), 1.0)
+        for _ in range(40):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if mid < bound(1.0 - mid) else (lo, mid)
+        return hi
+
+    return min(1.0, max(min(side(1.0) for side in sides), *(crossing(side) for side in sides)))
+
+
+def _constant(error):
+    return (np.array([0.0]), np.array([error]))
 
 
 def fragment_error_bound(cfg: EngineConfig, shininess: float, lights: int | None = None,
@@ -93,28 +237,37 @@ def fragment_error_bound(cfg: EngineConfig, shininess: float, lights: int | None
     dot = normal + vector + normal * vector + rescale
     round_f = 2.0 ** -(f + 1) if cfg.dot_frac_bits > f else 0.0
     diffuse = dot + round_f
-    delta_addr = 0.5 / (cfg.power_entries - 1)
-    # x**0 is the constant table 1.0, which every entry holds exactly.
-    entry = 2.0 ** -cfg.power_data_bits if shininess != 0 else 0.0
-    specular = entry + power_modulus(shininess, delta_addr + dot)
     k_error = 0.0 if unit_k else 2.0 ** -cfg.k_bits + 2.0 ** -(f + 1)
-    diffuse_mod = diffuse + k_error if cfg.diffuse_unit else 0.0
-    specular_mod = specular + k_error if cfg.specular_unit else 0.0
-    diffuse_term = diffuse_mod + half_color if cfg.diffuse_unit else 0.0
-    specular_term = specular_mod + half_color if cfg.specular_unit else 0.0
-    diffuse_sum = _sum_bound([diffuse_mod] * n, half_color) if cfg.diffuse_unit else 0.0
-    specular_sum = _sum_bound([specular_mod] * n, half_color) if cfg.specular_unit else 0.0
+    least, least_fixed, region = specular_profile(cfg, shininess, dot)
+    specular = float(region.max())
+    diffuse_term = diffuse + k_error + half_color + (diffuse + k_error) * half_color if cfg.diffuse_unit else 0.0
+    specular_term = (specular + k_error) * (1 + half_color) + half_color if cfg.specular_unit else 0.0
+
+    def coupled(diffuse_lights, specular_lights):
+        # Outside saturation the float sum stays under 1.0, or the fixed one
+        # does: each side's intensities bound the errors on that side.
+        sides = []
+        for floor in (least, least_fixed):
+            kinds = [_constant(diffuse + k_error)] * diffuse_lights
+            kinds += [_envelope(floor, region + k_error)] * specular_lights
+            sides.append(kinds)
+        return _saturating_sum_error(*sides, half_color)
+
+    n_d, n_s = n * cfg.diffuse_unit, n * cfg.specular_unit
     if cfg.pipeline_order == "diffuse-texture-specular":
+        diffuse_sum = coupled(n_d, 0)
+        specular_sum = coupled(0, n_s)
         lit = diffuse_sum + half_color
         textured = lit + half_color
         output = textured + (specular_sum + half_color if cfg.specular_unit else 0.0)
     else:
-        both = ([diffuse_mod] * n if cfg.diffuse_unit else []) + ([specular_mod] * n if cfg.specular_unit else [])
-        lit = _sum_bound(both, half_color) + half_color
+        diffuse_sum = coupled(n_d, n_s)
+        specular_sum = 0.0
+        lit = diffuse_sum + half_color
         textured = lit + half_color
         output = textured
     return StageBounds(normal, vector, dot, diffuse, specular, diffuse_term, specular_term,
-                       lit, textured, output, output * cfg.color_max)
+                       diffuse_sum, specular_sum, lit, textured, output, output * cfg.color_max, n)
 
 
 def dda_error_bound(cfg: EngineConfig, steps: int) -> float:

@@ -25,7 +25,7 @@ from gbump.model.spec.records import FloatFragmentStream, FragmentStream, check_
 
 __all__ = [
     "fragment_stage_fixed", "fragment_stage_float", "fetch_normals", "raw_dot",
-    "diffuse_intensity", "power_address", "specular_intensity", "modulate_k",
+    "diffuse_intensity", "power_address", "log_position", "specular_intensity", "interpolate_power", "modulate_k",
     "combine_fixed", "unperturbed_mask", "dot_value", "enabled_slots", "light_enables", "interpolate_vector",
     "slot_vector", "per_light_fields", "StageInputs", "stage_inputs", "StageProbe", "run_fixed_stage", "STAT_NAMES",
 ]
@@ -99,20 +99,80 @@ def diffuse_intensity(cfg: EngineConfig, dot, counted=None, stats=None):
 
 
 def power_address(cfg: EngineConfig, dot, counted=None, stats=None):
-    """Power-table address ``round(max(B·H, 0) · (2**a - 1))`` from the raw dot product,
-    saturated to the last entry."""
-    last = cfg.power_entries - 1
-    addr = round_shift(np.maximum(dot_value(cfg, dot), 0) * last, cfg.dot_frac_bits)
+    """Power-table address with ``power_weight_frac`` (w) fraction bits, from the raw dot product.
+
+    ``linear``: ``round(max(B·H, 0) · (2**a - 1) · 2**w)``. ``log``: the same
+    rounding of the position of y = 1 - min(B·H, 1) on the octave scale of
+    ``power_samples`` (:func:`log_position`). Either saturates at the last
+    entry, weight 0. With ``power_interp = "nearest"`` w is 0: the nearest entry.
+    """
+    w = cfg.power_weight_frac
+    last = (cfg.power_entries - 1) << w
+    x = np.maximum(dot_value(cfg, dot), 0)
+    if cfg.power_addressing == "linear":
+        addr = round_shift(x * (cfg.power_entries - 1), cfg.dot_frac_bits - w)
+    else:
+        addr = log_position(cfg, (1 << cfg.dot_frac_bits) - np.minimum(x, 1 << cfg.dot_frac_bits))
     if stats is not None:
         _count(stats, "specular_clamp_zero", counted & (dot < 0))
         _count(stats, "power_addr_clamp", counted & (addr > last))
     return np.minimum(addr, last)
 
 
+def _shift(value, shift):
+    """``value >> shift``, a left shift for a negative ``shift`` (exact)."""
+    return value >> shift if shift >= 0 else value << -shift
+
+
+def log_position(cfg: EngineConfig, y):
+    """``round(A(y) · 2**w)``, A the octave-scale address of y in [0, 1] (F fraction bits).
+
+    The leading one of y picks the octave e (the K - 1 lowest octaves share
+    e = 0, linear in y, as a float's denormals do), the bits below it the
+    step and the weight; one rounding adder. Continuous in y: a step that
+    rounds up lands on the next octave's first entry. y = 1 gives 2**a,
+    beyond the last entry (the caller saturates).
+    """
+    F, m, w = cfg.dot_frac_bits, cfg.power_mantissa_bits, cfg.power_weight_frac
+    base = F - cfg.power_octaves + 1          # y below 2**base is the lowest octave
+    y = np.asarray(y, dtype=np.int64)
+    octave = np.zeros_like(y)
+    below = _shift(y, base - m - w - 1)       # twice the position, one bit beyond the weight
+    for e in range(1, cfg.power_octaves + 1):
+        lead = base + e - 1
+        top = y >= (1 << lead)
+        octave = np.where(top, e, octave)
+        below = np.where(top, _shift(y - (1 << lead), lead - m - w - 1), below)
+    return ((octave << (m + w + 1)) + below + 1) >> 1
+
+
 def specular_intensity(cfg: EngineConfig, tables, table_of, addr):
-    """``fs`` in U1.f: entry ``addr`` of power table ``table_of`` (U1.(d-1)), widened without loss."""
-    entries = np.asarray(tables, dtype=np.int64)[table_of, addr]
-    return entries << (cfg.intensity_frac_bits - cfg.power_data_bits + 1)
+    """``fs`` in U1.f: power table ``table_of`` (U1.(d-1)) read at ``addr``.
+
+    Nearest: the entry, widened without loss. Linear: :func:`interpolate_power`
+    between entries j and j + 1, j the address's integer part (at the last
+    entry the weight is 0, so the second entry does not matter).
+    """
+    tables = np.asarray(tables, dtype=np.int64)
+    w = cfg.power_weight_frac
+    if w == 0:
+        return tables[table_of, addr] << (cfg.intensity_frac_bits - cfg.power_data_bits + 1)
+    j = addr >> w
+    entry, following = tables[table_of, j], tables[table_of, np.minimum(j + 1, cfg.power_entries - 1)]
+    return interpolate_power(cfg, entry, following, addr & ((1 << w) - 1))
+
+
+def interpolate_power(cfg: EngineConfig, entry, following, weight):
+    """``round(entry + weight · (following - entry))`` in U1.f: one subtractor, one multiply.
+
+    ``weight`` has w fraction bits; the convex combination of two entries is
+    non-negative, so rounding half up is one adder (or a left shift when
+    d - 1 + w <= f).
+    """
+    entry, following = np.asarray(entry, dtype=np.int64), np.asarray(following, dtype=np.int64)
+    w = cfg.power_weight_frac
+    mixed = (entry << w) + np.asarray(weight, dtype=np.int64) * (following - entry)
+    return round_shift(mixed, cfg.power_data_bits - 1 + w - cfg.intensity_frac_bits)
 
 
 def modulate_k(cfg: EngineConfig, intensity, k, counted=None, stats=None):

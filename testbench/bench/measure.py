@@ -45,8 +45,11 @@ def cosim_run(engine, render) -> dict:
 
 
 def _errors(prefix, fixed, other):
-    m = compare_images(fixed.image, other.image, fixed.color_max, None)
-    return {f"psnr_{prefix}": m["psnr_db"], f"max_{prefix}": m["max_abs_lsb"], f"mean_{prefix}": m["mean_abs_lsb"]}
+    m = compare_images(fixed.image, other.image, fixed.color_max, None, fixed.covered())
+    c = m["covered"]
+    return {f"psnr_{prefix}": m["psnr_db"], f"max_{prefix}": m["max_abs_lsb"], f"mean_{prefix}": m["mean_abs_lsb"],
+            f"covered_psnr_{prefix}": c["psnr_db"], f"covered_max_{prefix}": c["max_abs_lsb"],
+            f"covered_mean_{prefix}": c["mean_abs_lsb"]}
 
 
 def measure_point(point: BenchPoint, scene_name: str, scene, size, engine, repeat: int = 1,

@@ -43,7 +43,7 @@ def measure(scene_name: str, cfg: EngineConfig, size) -> dict:
 
     frame = build_frame(prepare_scene(load_scene(scene_name), cfg), size=size)
     fixed, ideal = render_frame(frame, "fixed"), render_frame(frame, "ideal")
-    metrics = compare_images(fixed.image, ideal.image, fixed.color_max, None)
+    metrics = compare_images(fixed.image, ideal.image, fixed.color_max, None, fixed.covered())
     metrics["flat_triangles"] = claims(fixed, ideal)["flat_triangles"]
     return metrics
 

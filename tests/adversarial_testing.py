@@ -1,0 +1,192 @@
+"""An adversarial search for the worst errors of the fixed fragment stage against the float one.
+
+Each search builds the inputs that the bound's derivation says are worst
+(docs/numerics.md, "How tight the bounds are") and many random variations
+around them, runs the model's stage functions or the whole stage, and
+returns the largest error it finds. ``size`` scales every search: the
+tests run a small one, ``make verify`` a large one.
+
+- ``dot_search``: normals whose three components all round by almost half an
+  LSB, vectors along that error (and, among many tilts, the ones whose own
+  rounding points along the normal);
+- ``specular_search``: normals whose rounding error lies along themselves,
+  half vectors tilted from them to every B·H where the profile of the bound
+  is near its top (just below a table step, highlight peaks), both signs;
+- ``output_search``: n copies of the worst light at the intensity where n
+  of them fill the sum, full light colours half an LSB beside a code,
+  diffuse lights at grazing and full incidence, the texel and the Gouraud
+  colour at their rounding corners.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gbump.model.config import EngineConfig
+from gbump.model.spec.bounds import fragment_error_bound, specular_profile
+from gbump.model.spec.fixedpoint import decode_signed, signed_code, signed_scale
+from gbump.model.spec.fragment import (diffuse_intensity, dot_value, fragment_stage_fixed, fragment_stage_float,
+                                       power_address, raw_dot, specular_intensity)
+from gbump.model.spec.power_table import power_table
+from gbump.model.spec.quantize import quantize_stream
+from gbump.model.spec.records import FloatFragmentStream, float_fragment_dtype, float_triangle_dtype
+from gbump.testbench.simulation.stimulus import unit
+
+__all__ = ["dot_search", "specular_search", "output_search", "search_all"]
+
+
+def _error(cfg, normals):
+    return decode_signed(signed_code(normals, cfg.normal_bits), cfg.normal_bits) - normals
+
+
+def _big_error_normals(cfg, count, rng, radial=False):
+    """Unit normals whose quantization error is large: every component near half an LSB,
+    or (``radial``) the error pointing along the normal itself."""
+    lsb = 1.0 / signed_scale(cfg.normal_bits)
+    found = []
+    total = 0
+    while total < count:
+        normals = unit(rng.normal(size=(200_000, 3)))
+        normals[:, 2] = np.abs(normals[:, 2])
+        error = _error(cfg, normals)
+        if radial:
+            score = np.abs(np.einsum("ij,ij->i", error, normals)) / lsb
+        else:
+            score = np.abs(error).min(axis=1) / lsb
+        keep = normals[np.argsort(-score)[:max(count // 4, 16)]]
+        found.append(keep)
+        total += len(keep)
+    return np.vstack(found)[:count]
+
+
+def _tilted(normals, toward, cosines):
+    """Unit vectors at B·V = ``cosines`` from each normal, tilted towards ``toward``'s part across it."""
+    across = toward - np.einsum("ij,ij->i", toward, normals)[:, None] * normals
+    across = unit(across + 1e-12 * np.array([1.0, 0.0, 0.0]))
+    return normals * cosines[:, None] + across * np.sqrt(np.clip(1 - cosines ** 2, 0, 1))[:, None]
+
+
+def dot_search(cfg: EngineConfig, size: int, rng) -> dict:
+    """The largest dot-product and diffuse-intensity errors found."""
+    normals = np.repeat(_big_error_normals(cfg, size, rng), 64, axis=0)
+    error = _error(cfg, normals)
+    jitter = rng.normal(size=normals.shape) * rng.choice([0.0, 1e-3, 1e-2, 5e-2], (len(normals), 1))
+    vectors = unit(error / np.linalg.norm(error, axis=1, keepdims=True) + jitter)
+    # Diffuse corners too: grazing (B·L just above 0) and full (B·L = 1) incidence.
+    cos = rng.choice([1.0, 1e-3, 0.5], len(normals)) * (1 - rng.random(len(normals)) * 1e-3)
+    vectors = np.vstack([vectors, _tilted(normals, error, cos)])
+    normals = np.vstack([normals, normals])
+    dot = raw_dot(signed_code(normals, cfg.normal_bits), signed_code(vectors, cfg.vector_bits))
+    exact = np.einsum("ij,ij->i", normals, vectors)
+    fd = diffuse_intensity(cfg, dot) / cfg.intensity_one
+    return {"dot": float(np.abs(dot_value(cfg, dot) / 2.0 ** cfg.dot_frac_bits - exact).max()),
+            "diffuse": float(np.abs(fd - np.clip(exact, 0, 1)).max())}
+
+
+def _specular_candidates(cfg, shininess, size, rng, top=0.9):
+    """Normals, half vectors and their fixed and float fs, where the bound's profile is near its top."""
+    bound = fragment_error_bound(cfg, shininess, 1)
+    least, _, region = specular_profile(cfg, shininess, bound.dot)
+    grid = np.linspace(0.0, 1.0, len(region) + 1)
+    hot = np.flatnonzero(region >= top * region.max())
+    # Errors along the normal matter near B·H = 1, errors across it near B·H = 0.
+    normals = np.repeat(np.vstack([_big_error_normals(cfg, size // 2 + 1, rng, radial=True),
+                                   _big_error_normals(cfg, size // 2 + 1, rng)]), 256, axis=0)
+    cells = rng.choice(hot, len(normals))
+    cosines = grid[cells] + rng.random(len(normals)) * (grid[1] - grid[0])
+    cosines = np.where(rng.random(len(normals)) < 0.1, 1.0 - rng.random(len(normals)) * 1e-9, cosines)
+    error = _error(cfg, normals)
+    toward = error * rng.choice([-1.0, 1.0], (len(normals), 1))
+    halves = _tilted(normals, toward, cosines)
+    return normals, halves
+
+
+def _specular_errors(cfg, shininess, normals, halves):
+    table = power_table(cfg, shininess)[None, :]
+    dot = raw_dot(signed_code(normals, cfg.normal_bits), signed_code(halves, cfg.vector_bits))
+    fs = specular_intensity(cfg, table, np.zeros(len(dot), np.intp), power_address(cfg, dot)) / cfg.intensity_one
+    exact = np.clip(np.einsum("ij,ij->i", normals, halves), 0, 1) ** shininess
+    return fs - exact, exact
+
+
+def specular_search(cfg: EngineConfig, shininess: float, size: int, rng) -> float:
+    """The largest fs error found."""
+    normals, halves = _specular_candidates(cfg, shininess, size, rng)
+    err, _ = _specular_errors(cfg, shininess, normals, halves)
+    return float(np.abs(err).max())
+
+
+def _worst_light_at(cfg, shininess, target, size, rng, sign):
+    """Normal and half vector whose fs error (of ``sign``) is largest with a float fs of at most ``target``."""
+    x = target ** (1.0 / shininess) if shininess else 1.0
+    normals = np.repeat(_big_error_normals(cfg, size, rng, radial=True), 256, axis=0)
+    spread = 8.0 / (cfg.power_entries - 1)
+    cosines = np.clip(x - rng.random(len(normals)) * spread, 0, 1)
+    halves = _tilted(normals, _error(cfg, normals) * rng.choice([-1.0, 1.0], (len(normals), 1)), cosines)
+    err, exact = _specular_errors(cfg, shininess, normals, halves)
+    score = np.where(exact <= target, sign * err, -np.inf)
+    best = np.argsort(-score)[:8]
+    return normals[best], halves[best], exact[best]
+
+
+def output_search(cfg: EngineConfig, shininess: float, lights: int, size: int, rng) -> float:
+    """The largest output error (colour codes) found with ``lights`` enabled lights."""
+    n = lights
+    worst = 0.0
+    for sign in (-1.0, 1.0):
+        for share in (1.0, 0.97, 0.9):
+            target = min(1.0, share / n) if cfg.specular_unit else 0.0
+            normals, halves, fs = _worst_light_at(cfg, shininess, max(target, 1e-6), size, rng, sign)
+            worst = max(worst, _output_variants(cfg, shininess, n, normals, halves, fs, sign, size, rng))
+    return worst
+
+
+def _output_variants(cfg, shininess, n, normals, halves, fs, sign, size, rng):
+    """Many triangles, one fragment each: the worst lights around rounding corners of colours and texels."""
+    count = 64 * size
+    pick = rng.integers(0, len(normals), count)
+    normal, half = normals[pick], halves[pick]
+    cmax = cfg.color_max
+    tri = np.zeros(count, dtype=float_triangle_dtype(cfg))
+    tri["half"] = half[:, None, :]
+    # Diffuse: full incidence (the normal itself), grazing, or a random light.
+    kind = rng.integers(0, 3, count)
+    light = np.where((kind == 0)[:, None], normal, np.where((kind == 1)[:, None],
+                     _tilted(normal, rng.normal(size=normal.shape), np.full(count, 1e-3)),
+                     unit(rng.normal(size=normal.shape) + 2 * normal)))
+    tri["light"] = light[:, None, :]
+    # Colours half an LSB beside a code, on the side of the specular error.
+    nudge = (0.5 - 1e-6) * sign
+    spec_code = np.where(rng.random(count) < 0.5, cmax, np.floor(rng.random(count) * cmax))
+    tri["specular_color"] = (np.clip(spec_code - nudge, 0, cmax) / cmax)[:, None, None]
+    diff_code = rng.choice([0, 1, 2], count)
+    tri["diffuse_color"] = (np.clip(diff_code + nudge * (diff_code > 0) + 0.5 * (diff_code == 0) * (sign > 0)
+                                    - 1e-6, 0, cmax) / cmax)[:, None, None]
+    if not cfg.specular_unit:
+        tri["diffuse_color"] = (np.clip(np.floor(rng.random(count) * cmax / n) + nudge, 0, cmax) / cmax)[:, None, None]
+    tri["k"] = 1.0
+    tri["enable"] = (1 << n) - 1
+    tri["shininess"] = shininess
+    frag = np.zeros(count, dtype=float_fragment_dtype(cfg))
+    frag["triangle"] = np.arange(count)
+    frag["normal"] = normal
+    frag["texel"] = (rng.choice([cmax, cmax - 1, cmax // 2 + 1], count) / cmax)[:, None]
+    frag["gouraud"] = ((rng.integers(0, 3, count) + rng.choice([0.0, 0.5 - 1e-6], count)) / cmax)[:, None]
+    floats = FloatFragmentStream(cfg.replace(n_lights=n), tri, frag) if n != cfg.n_lights else \
+        FloatFragmentStream(cfg, tri, frag)
+    return float(np.abs(fragment_stage_fixed(quantize_stream(floats)) - fragment_stage_float(floats) * cmax).max())
+
+
+def search_all(cfg: EngineConfig, shininess: float, lights, size: int, seed: int = 0) -> dict:
+    """Found worst case per bounded quantity, beside its bound: ``{name: (found, bound)}``."""
+    rng = np.random.default_rng(seed)
+    direct = cfg.replace(normal_source="direct")
+    one = fragment_error_bound(direct, shininess, 1)
+    found = dot_search(direct, size, rng)
+    rows = {"dot": (found["dot"], one.dot), "diffuse": (found["diffuse"], one.diffuse)}
+    if cfg.specular_unit and shininess != 0:
+        rows["specular"] = (specular_search(direct, shininess, size, rng), one.specular)
+    for n in lights:
+        bound = fragment_error_bound(direct.replace(n_lights=max(n, direct.n_lights)), shininess, n).output_lsb
+        rows[f"output_{n}"] = (output_search(direct.replace(n_lights=n), shininess, n, size, rng), bound)
+    return rows
