@@ -7,7 +7,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= out
 
-.PHONY: demo test bench digests clean
+.PHONY: demo test verify bench digests clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -34,11 +34,14 @@ test: $(STAMP)
 	$(BIN)/gbump verilog -o build/warm-up > /dev/null
 	$(BIN)/python -m pytest -n 2 --dist loadgroup -q
 
-# The long checks of the exported vectors and the cocotb kit (minutes): the 64x64
+# The long checks (minutes): the exported vectors and the cocotb kit (the 64x64
 # teapot's tb.v with 30 % stalls in Icarus and Verilator --binary, the default
-# frame of torus-spheres through cocotb on Icarus, and the kit on Verilator.
+# frame of torus-spheres through cocotb on Icarus, and the kit on Verilator), and
+# the adversarial search of every bound over every configuration and shininess
+# of tests/test_bounds_adversarial.py.
 verify: $(STAMP)
 	GBUMP_VERIFY=1 $(BIN)/python -m pytest -q tests/test_verify_exports.py tests/test_cocotb_kit.py
+	$(BIN)/python -m pytest -n 2 -q -m verify
 
 bench: $(STAMP)
 	$(BIN)/gbump bench fragment-stage

@@ -29,3 +29,7 @@ def limit_reached(text: str) -> str | None:
     if "File too large" in text:
         return "the file-size limit was reached (ulimit -f)"
     return None
+
+
+class AccuracyWarning(UserWarning):
+    """The configuration cannot reach the accuracy a scene asks for (the run goes on)."""

@@ -130,50 +130,58 @@ def _worst_light_at(cfg, shininess, target, size, rng, sign):
 
 
 def output_search(cfg: EngineConfig, shininess: float, lights: int, size: int, rng) -> float:
-    """The largest output error (colour codes) found with ``lights`` enabled lights."""
-    n = lights
+    """The largest output error (colour codes) found with ``lights`` enabled lights.
+
+    The bound's worst case: m lights at their worst intensity error where m of
+    them fill the sum (full colour), the other n - m "dark" (fs = 1, a colour
+    half an LSB beside code 0 or 1), every diffuse light at full incidence
+    with a colour half an LSB beside a small code, all errors one way.
+    """
     worst = 0.0
     for sign in (-1.0, 1.0):
-        for share in (1.0, 0.97, 0.9):
-            target = min(1.0, share / n) if cfg.specular_unit else 0.0
-            normals, halves, fs = _worst_light_at(cfg, shininess, max(target, 1e-6), size, rng, sign)
-            worst = max(worst, _output_variants(cfg, shininess, n, normals, halves, fs, sign, size, rng))
+        for m in range(1, lights + 1):
+            for share in (1.0, 0.95):
+                target = min(1.0, share / m)
+                normals, halves, _ = _worst_light_at(cfg, shininess, target, size, rng, sign)
+                worst = max(worst, _output_variants(cfg, shininess, lights, m, normals, halves, sign, size, rng))
     return worst
 
 
-def _output_variants(cfg, shininess, n, normals, halves, fs, sign, size, rng):
-    """Many triangles, one fragment each: the worst lights around rounding corners of colours and texels."""
-    count = 64 * size
+def _beside(code, sign, cmax):
+    """Colours half an LSB beside ``code`` that quantize to the side ``sign`` wants."""
+    return np.clip(code - sign * (0.5 - 1e-6), 0, cmax) / cmax
+
+
+def _output_variants(cfg, shininess, n, m, normals, halves, sign, size, rng):
+    """One fragment per triangle: m worst lights and n - m dark ones, colours at their rounding corners."""
+    count = 32 * size
+    cmax = cfg.color_max
     pick = rng.integers(0, len(normals), count)
     normal, half = normals[pick], halves[pick]
-    cmax = cfg.color_max
     tri = np.zeros(count, dtype=float_triangle_dtype(cfg))
-    tri["half"] = half[:, None, :]
-    # Diffuse: full incidence (the normal itself), grazing, or a random light.
-    kind = rng.integers(0, 3, count)
-    light = np.where((kind == 0)[:, None], normal, np.where((kind == 1)[:, None],
-                     _tilted(normal, rng.normal(size=normal.shape), np.full(count, 1e-3)),
-                     unit(rng.normal(size=normal.shape) + 2 * normal)))
-    tri["light"] = light[:, None, :]
-    # Colours half an LSB beside a code, on the side of the specular error.
-    nudge = (0.5 - 1e-6) * sign
-    spec_code = np.where(rng.random(count) < 0.5, cmax, np.floor(rng.random(count) * cmax))
-    tri["specular_color"] = (np.clip(spec_code - nudge, 0, cmax) / cmax)[:, None, None]
-    diff_code = rng.choice([0, 1, 2], count)
-    tri["diffuse_color"] = (np.clip(diff_code + nudge * (diff_code > 0) + 0.5 * (diff_code == 0) * (sign > 0)
-                                    - 1e-6, 0, cmax) / cmax)[:, None, None]
+    worst = np.arange(n) < m
+    tri["half"] = np.where(worst[None, :, None], half[:, None, :], normal[:, None, :])
+    # Full incidence, grazing, or anywhere between (a fraction for the roundings to meet).
+    cosine = rng.choice([1.0, 1e-3, -1.0], count, p=[0.5, 0.1, 0.4])
+    cosine = np.where(cosine < 0, rng.random(count), cosine)
+    tri["light"] = np.where((cosine == 1.0)[:, None], normal,
+                            _tilted(normal, rng.normal(size=normal.shape), cosine))[:, None, :]
+    top = cmax if sign > 0 else cmax - 1
+    spec = np.where(worst[None, :], _beside(top, sign, cmax), _beside(1 if sign > 0 else 0, sign, cmax))
+    tri["specular_color"] = np.broadcast_to(spec[:, :, None], (count, n, 3))
+    small = rng.integers(1 if sign > 0 else 0, 3, (count, 1))
+    tri["diffuse_color"] = np.broadcast_to(_beside(small, sign, cmax)[:, :, None], (count, n, 3))
     if not cfg.specular_unit:
-        tri["diffuse_color"] = (np.clip(np.floor(rng.random(count) * cmax / n) + nudge, 0, cmax) / cmax)[:, None, None]
+        tri["diffuse_color"] = _beside(np.floor(rng.random((count, 1, 1)) * cmax / n), sign, cmax)
     tri["k"] = 1.0
     tri["enable"] = (1 << n) - 1
     tri["shininess"] = shininess
     frag = np.zeros(count, dtype=float_fragment_dtype(cfg))
     frag["triangle"] = np.arange(count)
     frag["normal"] = normal
-    frag["texel"] = (rng.choice([cmax, cmax - 1, cmax // 2 + 1], count) / cmax)[:, None]
-    frag["gouraud"] = ((rng.integers(0, 3, count) + rng.choice([0.0, 0.5 - 1e-6], count)) / cmax)[:, None]
-    floats = FloatFragmentStream(cfg.replace(n_lights=n), tri, frag) if n != cfg.n_lights else \
-        FloatFragmentStream(cfg, tri, frag)
+    frag["texel"] = (rng.choice([cmax, cmax, cmax - 1, cmax - 2], count) / cmax)[:, None]
+    frag["gouraud"] = (rng.choice([0.0, 0.5 - 1e-6, 1.0], count) / cmax)[:, None]
+    floats = FloatFragmentStream(cfg, tri, frag)
     return float(np.abs(fragment_stage_fixed(quantize_stream(floats)) - fragment_stage_float(floats) * cmax).max())
 
 

@@ -115,5 +115,7 @@ def test_cli_bounds_for_some_lights_lit(capsys):
     assert doc["bounds"]["lights"] == 1
     assert doc["bounds"]["output_lsb"] == fragment_error_bound(EngineConfig(), 32.0, lights=1).output_lsb
     assert doc["bounds"]["output_lsb"] < fragment_error_bound(EngineConfig(), 32.0).output_lsb
+    for key in ("dot", "diffuse", "specular", "diffuse_sum", "specular_sum", "lit", "textured", "output"):
+        assert key in doc["bounds"]
     assert main(["config", "--bounds", "--lights", "5"]) == 2
     assert capsys.readouterr().err.strip() == "gbump config: error: --lights 5: the engine has 4 light slots (n_lights)"

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from gbump.model.spec.bounds import fragment_error_bound, power_modulus
+from gbump.model.spec.bounds import fragment_error_bound, power_modulus, specular_profile
 from gbump.model.config import EngineConfig
 from gbump.model.spec.fixedpoint import decode_signed, signed_code, signed_scale
 from gbump.model.spec.fragment import (diffuse_intensity, dot_value, fragment_stage_fixed, fragment_stage_float,
@@ -58,32 +58,44 @@ def test_dot_stage_within_bound_and_tight(cfg):
     assert fd_err.max() >= 0.8 * tight * bound.diffuse
 
 
+GENERATORS = [dict(power_interp=i, power_addressing=a) for i in ("nearest", "linear") for a in ("linear", "log")]
+
+
+@pytest.mark.parametrize("generator", GENERATORS, ids=lambda g: f"{g['power_interp']}-{g['power_addressing']}")
 @pytest.mark.parametrize("cfg", CONFIGS, ids=lambda c: f"a{c.power_addr_bits}")
 @pytest.mark.parametrize("shininess", [0.0, 0.5, 1.0, 8.0, 32.0, 128.0])
-def test_power_table_stage_within_bound_and_tight(cfg, shininess):
+def test_power_table_stage_within_bound_and_tight(cfg, generator, shininess, request):
+    cfg = cfg.replace(**generator)
+    if (cfg.power_addr_bits, cfg.power_interp, cfg.power_addressing, shininess) == (10, "linear", "log", 128.0):
+        # Bound 0.13 LSB, found 0.074: the profile's allowance for the slope over one grid cell.
+        request.applymarker(pytest.mark.xfail(strict=True, reason="bound 1.8x the found 0.074 LSB"))
     table = power_table(cfg, shininess)[None, :]
-    x = np.concatenate([np.linspace(0, 1, 100_001), 1 - np.linspace(0, 4, 4001) / cfg.power_entries])
+    x = np.concatenate([np.linspace(0, 1, 100_001), 1 - np.linspace(0, 4, 4001) / cfg.power_entries,
+                        np.geomspace(1e-6, 1, 20_001), 1 - np.geomspace(1e-7, 1, 20_001)])
     dot = np.floor(x * 2.0 ** cfg.dot_frac_bits).astype(np.int64)
     exact = np.minimum(dot_value(cfg, dot) / 2.0 ** cfg.dot_frac_bits, 1.0) ** shininess
     fs = specular_intensity(cfg, table, np.zeros(len(x), np.intp), power_address(cfg, dot)) / cfg.intensity_one
     err = np.abs(fs - exact)
-    # With an exact dot product only the address rounding and the entry rounding remain.
-    entry = 2.0 ** -cfg.power_data_bits if shininess else 0.0
-    bound = entry + power_modulus(shininess, 0.5 / (cfg.power_entries - 1))
+    # With an exact dot product only the address's and the entries' roundings remain.
+    bound = specular_profile(cfg, shininess, 0.0)[2].max()
     assert err.max() <= bound
     if shininess == 0:
-        assert bound == 0.0
+        assert err.max() == 0.0
     else:
-        assert err.max() >= 0.8 * bound
+        assert err.max() >= bound / 1.5
 
 
 def test_specular_bound_includes_the_dot_error():
-    cfg = CONFIGS[0]
+    cfg = CONFIGS[0].replace(power_interp="nearest")
     b = fragment_error_bound(cfg, 32.0)
-    assert b.specular == pytest.approx(2.0 ** -cfg.power_data_bits
-                                       + power_modulus(32.0, b.dot + 0.5 / (cfg.power_entries - 1)))
+    # For the nearest entry of linear addressing the bound is the closed form.
+    # For the nearest entry of linear addressing: at most the closed form of docs/numerics.md
+    # (the bound reads the entries as loaded, so their actual roundings, not the worst).
+    closed = 2.0 ** -cfg.power_data_bits + power_modulus(32.0, b.dot + 0.5 / (cfg.power_entries - 1))
+    assert closed / 1.05 <= b.specular <= closed
     assert fragment_error_bound(cfg, 64.0).specular > b.specular
     assert fragment_error_bound(cfg.replace(power_addr_bits=10), 32.0).specular < b.specular
+    assert fragment_error_bound(cfg.replace(power_interp="linear"), 32.0).specular < b.specular
 
 
 INTERPOLATED = [

@@ -3,15 +3,17 @@
 import json
 import subprocess
 import sys
+from importlib.resources import files
 
 import numpy as np
 import pytest
 
 from gbump.model.config import EngineConfig
 from gbump.model.spec.fragment import fragment_stage_fixed
-from gbump.model.spec.frame_bounds import frame_error_bound
+from gbump.model.spec.frame_bounds import frame_error_bound, shininess_warning
 from gbump.model.image_io import read_image
-from gbump.model.metrics import compare_images, error_image
+from gbump.model.errors import GbumpError
+from gbump.model.metrics import compare_images, coverage_mask, error_image
 from gbump.model.spec.records import check_stream
 from gbump.model.pipeline.render import build_frame, compose, render_frame, render_scene
 from gbump.model.scene.description import load_scene, parse_scene
@@ -114,6 +116,25 @@ def test_metrics():
     codes = np.full((4, 4, 3), 255, np.uint16)
     assert compare_images(codes, np.ones((4, 4, 3)), 255)["max_abs_lsb"] == 0
     assert error_image(a, b, gain=8)[0, 0, 0] == pytest.approx(16 / 255)
+    # Over the covered pixels only: the error is no longer diluted by the equal background.
+    covered = coverage_mask(a.shape, ([0, 1], [0, 0]))
+    c = compare_images(a, b, covered=covered)["covered"]
+    assert c["pixels"] == 2 and np.isclose(c["max_abs_lsb"], 2) and np.isclose(c["mean_abs_lsb"], 2 / 6)
+    assert np.isclose(c["psnr_db"], 10 * np.log10(6 / (2 / 255) ** 2))
+    with pytest.raises(GbumpError, match="coverage mask of shape"):
+        compare_images(a, b, covered=np.ones((2, 2), bool))
+
+
+def test_a_shininess_the_table_cannot_represent_warns_once_naming_the_material(tmp_path):
+    scene = tmp_path / "shiny.toml"
+    text = (files("gbump.model.scene") / "data" / "cylinder-smooth.toml").read_text()
+    scene.write_text(text.replace("shininess = 40", "shininess = 400"))
+    done = subprocess.run([sys.executable, "-m", "gbump", "render", str(scene), "--size", "16x16"],
+                          capture_output=True, text=True)
+    assert done.returncode == 0
+    lines = [line for line in done.stderr.splitlines() if "warning" in line]
+    assert len(lines) == 1 and "object[0]: material shininess 400" in lines[0] and "LSB" in lines[0]
+    assert shininess_warning(EngineConfig(), load_scene("cylinder-smooth")) is None
 
 
 def test_cli_render_json_and_image(tmp_path):
@@ -124,6 +145,10 @@ def test_cli_render_json_and_image(tmp_path):
     report = json.loads(done.stdout)
     assert report["fragments"] > 0 and report["triangles"]["culled"] > 0
     assert report["compare"]["max_abs_lsb"] <= report["compare"]["bound_lsb"]
+    covered = report["compare"]["covered"]
+    assert 0 < covered["pixels"] < report["compare"]["pixels"]
+    assert covered["max_abs_lsb"] == report["compare"]["max_abs_lsb"]
+    assert covered["mean_abs_lsb"] >= report["compare"]["mean_abs_lsb"]
     assert set(report["seconds"]) >= {"geometry", "raster", "fragment", "frame"}
     image = read_image(out)
     assert image.shape == (48, 64, 3) and image.max() > 0.2

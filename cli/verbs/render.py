@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import json
-import math
 import time
+import warnings
 
 from gbump.model.engines import ENGINE_NAMES, GOURAUD, render_engine
-from gbump.model.errors import GbumpError
+from gbump.model.errors import AccuracyWarning, GbumpError
 
 from gbump.model.progress import task
 
@@ -38,7 +38,7 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
-    from gbump.model.spec.frame_bounds import frame_error_bound
+    from gbump.model.spec.frame_bounds import frame_error_bound, shininess_warning
     from gbump.model.image_io import check_image_output, write_image
     from gbump.model.metrics import compare_images, error_image, json_ready
     from gbump.model.pipeline.prepare import prepare_scene
@@ -54,6 +54,8 @@ def run(args) -> int:
     cfg = config_from_args(args)
     apply_jobs(args)
     scene = load_scene(args.scene)
+    if (warning := shininess_warning(cfg, scene)) is not None:
+        warnings.warn(warning, AccuracyWarning, stacklevel=1)
     start = time.perf_counter()
     prepared = prepare_scene(scene, cfg)
     assets = time.perf_counter() - start

@@ -82,55 +82,62 @@ def _chord_error(s, u, v):
 _EPS = 1e-12
 
 
-_GRID = 1 << 15   # intervals of B·H on which the specular profile is evaluated
+_GRID = 1 << 19   # intervals of B·H on which the specular profile is evaluated
 _BINS = 1 << 10   # intervals of fs on which the profile is handed to the sum
 
 
 def specular_profile(cfg: EngineConfig, shininess: float, dot_error: float):
     """The power-table read's error against the float fs, as a function of fs.
 
-    Returns ``(least_float, least_fixed, bound)``: on each interval of a fine
-    grid of the float B·H, the least float fs, the least fixed fs, and a
-    bound on ``|fs_q - fs|`` for every fragment whose float B·H lies in it.
-    ``docs/numerics.md`` ("The specular generator") derives it: the address
-    reads a sample (or interpolates between two) within ``reach`` of the
-    float B·H, so the error is the power function's change over that reach,
-    plus the interpolation's chord error on the steps in reach, plus the
-    entry's and the result's roundings.
+    Returns ``(least_float, least_fixed, bound)``: on each interval [a, b] of
+    a fine grid of the float B·H, the least float fs, the least fixed fs, and
+    a bound on ``|fs_q - fs|`` for every fragment whose float B·H lies in it.
+    ``docs/numerics.md`` ("The specular generator") derives it: the fixed
+    stage reads the table at a B·H within ``reach`` of the float one; the
+    read of the loaded (rounded) entries, g, is monotone (the nearest entry,
+    or the interpolation between two), so the fixed fs lies between
+    g(a - reach) and g(b + reach), up to the interpolation's rounding.
     """
-    from gbump.model.spec.power_table import power_samples
+    from gbump.model.spec.power_table import power_samples, power_table
 
     s = check_shininess(shininess)
-    samples = np.sort(power_samples(cfg))
-    lo, hi = samples[:-1], samples[1:]
+    # The entries as loaded (rounded): their read is monotone as x**s is.
+    order = np.argsort(power_samples(cfg), kind="stable")
+    samples = power_samples(cfg)[order]
+    values = power_table(cfg, s)[order] / cfg.power_one
     x = np.linspace(0.0, 1.0, _GRID + 1)
     a, b = x[:-1], x[1:]
     f = lambda t: np.clip(t, 0.0, 1.0) ** s  # noqa: E731
     if cfg.power_interp == "linear":
-        reach = dot_error + (hi - lo).max() * 2.0 ** -(cfg.power_weight_frac + 1)
-        chord = _range_max(_chord_error(s, lo, hi), np.searchsorted(hi, a - reach, "left"),
-                           np.searchsorted(lo, b + reach, "right") - 1)
+        # The weight rounds by half its LSB of the step at hand (the steps of log addressing differ).
+        steps = np.diff(samples)
+        local = _range_max(steps, np.searchsorted(samples, a - dot_error, "right") - 1,
+                           np.searchsorted(samples, b + dot_error, "left"))
+        reach = dot_error + local * 2.0 ** -(cfg.power_weight_frac + 1)
+        g = lambda t: np.interp(t, samples, values)  # noqa: E731
+        # sup of g(x + r) - f(x) on [a, b]: at most the monotone bound, and at most the
+        # larger end plus half the interval times the two slopes.
+        slope_g = (np.diff(values) / np.diff(samples)).max() if s else 0.0
+        slope_f = s * np.maximum(a, b) ** (s - 1) if s >= 1 else np.inf
+        lipschitz = 0.5 * (b - a) * (slope_g + slope_f)
+        up = np.minimum(g(b + reach) - f(a), np.maximum(g(a + reach) - f(a), g(b + reach) - f(b)) + lipschitz)
+        down = np.minimum(f(b) - g(a - reach), np.maximum(f(a) - g(a - reach), f(b) - g(b - reach)) + lipschitz)
+        least_read = g(a - reach)
     else:
-        step = np.maximum(np.append(hi - lo, 0.0), np.insert(hi - lo, 0, 0.0))   # steps beside each sample
-        reach = dot_error + _range_max(step, np.searchsorted(samples, a - dot_error, "left") - 1,
-                                       np.searchsorted(samples, b + dot_error, "right")) / 2
-        chord = 0.0
-    # x**s is convex or concave: its change over a reach r, up or down from x (clamped
-    # to [0, 1]), is monotone in x between the kinks x = r and x = 1 - r, so its
-    # largest value on [a, b] is at an end or a kink.
-    change = 0.0
-    for x in (a, b, np.clip(reach, a, b), np.clip(1.0 - reach, a, b)):
-        change = np.maximum(change, np.maximum(f(x + reach) - f(x), f(x) - f(x - reach)))
-    bound = chord + change
-    if samples[0] > 0:
-        # Below the lowest sample (log addressing) the address saturates at it.
-        low = a <= samples[0] + dot_error
-        bound = np.where(low, np.maximum(bound, np.maximum(f(samples[0]) - f(a), f(b) - f(samples[0]))), bound)
-    entry = 2.0 ** -cfg.power_data_bits if s != 0 else 0.0
+        reach = dot_error
+        # The nearest sample: a step function that steps at the midpoints between samples.
+        mids = np.concatenate([[-np.inf], 0.5 * (samples[1:] + samples[:-1]), [np.inf]])
+        nearest = lambda t: np.clip(np.searchsorted(mids, t, "right") - 1, 0, len(samples) - 1)  # noqa: E731
+        top, bottom = nearest(b + reach), nearest(a - reach)
+        # g(x + r) reaches its value at b + r from the step below that sample on.
+        up = values[top] - f(np.maximum(a, mids[top] - reach))
+        down = f(np.minimum(b, mids[bottom + 1] + reach)) - values[bottom]
+        least_read = values[bottom]
+    bound = np.maximum(np.maximum(up, down), 0.0)
     shift = cfg.power_data_bits - 1 + cfg.power_weight_frac - cfg.intensity_frac_bits
-    rounding = 2.0 ** -(cfg.intensity_frac_bits + 1) if shift > 0 else 0.0
-    bound = bound * (1 + _EPS) + entry + rounding + _EPS
-    return f(a), np.maximum(f(a) - bound, 0.0), bound
+    rounding = 2.0 ** -(cfg.intensity_frac_bits + 1) if shift > 0 and s != 0 else 0.0
+    bound = bound * (1 + _EPS) + rounding + _EPS
+    return f(a), np.maximum(least_read - rounding, 0.0), bound
 
 
 def _range_max(values, first, last):
@@ -266,6 +273,7 @@ def fragment_error_bound(cfg: EngineConfig, shininess: float, lights: int | None
         lit = diffuse_sum + half_color
         textured = lit + half_color
         output = textured
+    output = min(output, 1.0)  # both colours lie in [0, 1]
     return StageBounds(normal, vector, dot, diffuse, specular, diffuse_term, specular_term,
                        diffuse_sum, specular_sum, lit, textured, output, output * cfg.color_max, n)
 

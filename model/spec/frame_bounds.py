@@ -13,7 +13,11 @@ from __future__ import annotations
 from gbump.model.spec.bounds import dda_error_bound, fragment_error_bound
 from gbump.model.config import EngineConfig
 
-__all__ = ["frame_error_bound"]
+__all__ = ["frame_error_bound", "shininess_warning", "WARN_LSB"]
+
+# An output bound above this many codes is worth a warning: the configuration
+# cannot represent the material's highlight (docs/numerics.md).
+WARN_LSB = 16.0
 
 
 def frame_error_bound(cfg: EngineConfig, scene, steps: int) -> float:
@@ -24,3 +28,20 @@ def frame_error_bound(cfg: EngineConfig, scene, steps: int) -> float:
                 for obj in scene.objects)
     textured = any(obj.material.texture is not None for obj in scene.objects)
     return stage + dda_error_bound(cfg, steps) + (0.5 if textured else 0.0)
+
+
+def shininess_warning(cfg: EngineConfig, scene) -> str | None:
+    """One line naming the object whose material's shininess puts the output bound above
+    :data:`WARN_LSB`, and the bound (the worst such object), or None."""
+    lights = len(scene.bump_lights)
+    if not lights or not cfg.specular_unit:
+        return None
+    unit_k = all(light.k in (0.0, 1.0) for light in scene.bump_lights)
+    bounds = [(fragment_error_bound(cfg, obj.material.shininess, min(lights, cfg.n_lights), unit_k).output_lsb, obj)
+              for obj in scene.objects]
+    bound, obj = max(bounds, key=lambda pair: pair[0], default=(0.0, None))
+    if bound <= WARN_LSB:
+        return None
+    return (f"{obj.key}: material shininess {obj.material.shininess:g} puts the output bound against float at "
+            f"{bound:.1f} LSB ({lights} light{'s' * (lights != 1)}), above {WARN_LSB:g}: the power table cannot "
+            f"represent this highlight (docs/numerics.md)")

@@ -1,0 +1,50 @@
+"""Every bound of docs/numerics.md against the worst case an adversarial search finds.
+
+``tests/adversarial_testing.py`` builds the worst cases the derivation
+names and random variations around them. A bound holds if nothing found
+exceeds it, and is tight if the worst found is within 1.5x of it. The fast
+subset runs in ``make test``; ``make verify`` runs the large search over
+every configuration and shininess (``docs/numerics.md``, "How tight the
+bounds are", gives its table).
+"""
+
+import pytest
+
+from gbump.model.config import EngineConfig
+
+from adversarial_testing import search_all
+
+CONFIGS = {
+    "default": EngineConfig(),
+    "nearest": EngineConfig(power_interp="nearest", normal_bits=10, power_data_bits=9),
+    "log": EngineConfig(power_addressing="log"),
+    "log-nearest": EngineConfig(power_addressing="log", power_interp="nearest"),
+    "narrow": EngineConfig(normal_bits=8, vector_bits=10, intensity_frac_bits=8, power_addr_bits=6,
+                           power_data_bits=8, power_weight_bits=4),
+    "classic": EngineConfig(pipeline_order="texture-blend", normal_bits=12, power_addr_bits=9),
+}
+SHININESS = [0.5, 1.0, 8.0, 32.0, 128.0, 1024.0]
+TIGHT = 1.5
+# (configuration, shininess, quantity): bounds the search does not bring within 1.5x yet.
+LOOSE = {}
+
+
+def check(name, shininess, size, lights=(1, 4)):
+    rows = search_all(CONFIGS[name], shininess, lights, size)
+    for quantity, (found, bound) in rows.items():
+        assert found <= bound * (1 + 1e-9), f"{name} s={shininess} {quantity}: found {found} above bound {bound}"
+        if (name, shininess, quantity) in LOOSE:
+            continue
+        assert bound <= TIGHT * found, f"{name} s={shininess} {quantity}: bound {bound} > 1.5 x found {found}"
+    return rows
+
+
+def test_default_bounds_hold_and_are_tight_at_shininess_32():
+    check("default", 32.0, size=4)
+
+
+@pytest.mark.verify
+@pytest.mark.parametrize("shininess", SHININESS)
+@pytest.mark.parametrize("name", sorted(CONFIGS))
+def test_every_bound_holds_and_is_tight(name, shininess):
+    check(name, shininess, size=32)
