@@ -32,7 +32,19 @@ from gbump.model.spec.quantize import quantize_stream
 from gbump.model.spec.records import FloatFragmentStream, float_fragment_dtype, float_triangle_dtype
 from gbump.testbench.simulation.stimulus import unit
 
-__all__ = ["dot_search", "specular_search", "output_search", "search_all"]
+__all__ = ["CONFIGS", "SHININESS", "dot_search", "specular_search", "output_search", "search_all"]
+
+# The configurations and shininess values of the search (make verify runs them all).
+CONFIGS = {
+    "default": EngineConfig(),
+    "nearest": EngineConfig(power_interp="nearest", normal_bits=10, power_data_bits=9),
+    "log": EngineConfig(power_addressing="log"),
+    "log-nearest": EngineConfig(power_addressing="log", power_interp="nearest"),
+    "narrow": EngineConfig(normal_bits=8, vector_bits=10, intensity_frac_bits=8, power_addr_bits=6,
+                           power_data_bits=8, power_weight_bits=4),
+    "classic": EngineConfig(pipeline_order="texture-blend", normal_bits=12, power_addr_bits=9),
+}
+SHININESS = [0.5, 1.0, 8.0, 32.0, 128.0, 1024.0]
 
 
 def _error(cfg, normals):
@@ -119,7 +131,9 @@ def specular_search(cfg: EngineConfig, shininess: float, size: int, rng) -> floa
 def _worst_light_at(cfg, shininess, target, size, rng, sign):
     """Normal and half vector whose fs error (of ``sign``) is largest with a float fs of at most ``target``."""
     x = target ** (1.0 / shininess) if shininess else 1.0
-    normals = np.repeat(_big_error_normals(cfg, size, rng, radial=True), 256, axis=0)
+    # Errors along the normal matter near B·H = 1, errors across it near B·H = 0.
+    normals = np.repeat(np.vstack([_big_error_normals(cfg, size // 2 + 1, rng, radial=True),
+                                   _big_error_normals(cfg, size // 2 + 1, rng)]), 256, axis=0)
     spread = 8.0 / (cfg.power_entries - 1)
     cosines = np.clip(x - rng.random(len(normals)) * spread, 0, 1)
     halves = _tilted(normals, _error(cfg, normals) * rng.choice([-1.0, 1.0], (len(normals), 1)), cosines)
@@ -138,10 +152,12 @@ def output_search(cfg: EngineConfig, shininess: float, lights: int, size: int, r
     with a colour half an LSB beside a small code, all errors one way.
     """
     worst = 0.0
+    # Where one light errs most (below fs = 1 for s < 1: x**s is steep near 0).
+    least, _, region = specular_profile(cfg, shininess, fragment_error_bound(cfg, shininess, 1).dot)
+    peak = float(least[np.argmax(region)]) if shininess else 1.0
     for sign in (-1.0, 1.0):
         for m in range(1, lights + 1):
-            for share in (1.0, 0.95):
-                target = min(1.0, share / m)
+            for target in sorted({min(1.0, 1.0 / m), min(1.0, 0.95 / m), min(1.0, 1.02 * peak + 1e-4)}):
                 normals, halves, _ = _worst_light_at(cfg, shininess, target, size, rng, sign)
                 worst = max(worst, _output_variants(cfg, shininess, lights, m, normals, halves, sign, size, rng))
     return worst
@@ -198,3 +214,19 @@ def search_all(cfg: EngineConfig, shininess: float, lights, size: int, seed: int
         bound = fragment_error_bound(direct.replace(n_lights=max(n, direct.n_lights)), shininess, n).output_lsb
         rows[f"output_{n}"] = (output_search(direct.replace(n_lights=n), shininess, n, size, rng), bound)
     return rows
+
+
+def main(size: int = 4) -> None:
+    """Print the bound-against-found table of docs/numerics.md: ``python tests/adversarial_testing.py``."""
+    print("| configuration | s | quantity | found | bound | bound / found |")
+    print("|---|---|---|---|---|---|")
+    for name, cfg in CONFIGS.items():
+        for shininess in SHININESS:
+            for quantity, (found, bound) in search_all(cfg, shininess, (1, 4), size).items():
+                scale = 1 if quantity.startswith("output") else 255
+                print(f"| {name} | {shininess:g} | {quantity} | {found * scale:.2f} | {bound * scale:.2f} "
+                      f"| {bound / max(found, 1e-12):.2f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()

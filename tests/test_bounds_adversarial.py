@@ -10,31 +10,15 @@ bounds are", gives its table).
 
 import pytest
 
-from gbump.model.config import EngineConfig
+from adversarial_testing import CONFIGS, SHININESS, search_all
 
-from adversarial_testing import search_all
-
-CONFIGS = {
-    "default": EngineConfig(),
-    "nearest": EngineConfig(power_interp="nearest", normal_bits=10, power_data_bits=9),
-    "log": EngineConfig(power_addressing="log"),
-    "log-nearest": EngineConfig(power_addressing="log", power_interp="nearest"),
-    "narrow": EngineConfig(normal_bits=8, vector_bits=10, intensity_frac_bits=8, power_addr_bits=6,
-                           power_data_bits=8, power_weight_bits=4),
-    "classic": EngineConfig(pipeline_order="texture-blend", normal_bits=12, power_addr_bits=9),
-}
-SHININESS = [0.5, 1.0, 8.0, 32.0, 128.0, 1024.0]
 TIGHT = 1.5
-# (configuration, shininess, quantity): bounds the search does not bring within 1.5x yet.
-LOOSE = {}
 
 
 def check(name, shininess, size, lights=(1, 4)):
     rows = search_all(CONFIGS[name], shininess, lights, size)
     for quantity, (found, bound) in rows.items():
         assert found <= bound * (1 + 1e-9), f"{name} s={shininess} {quantity}: found {found} above bound {bound}"
-        if (name, shininess, quantity) in LOOSE:
-            continue
         assert bound <= TIGHT * found, f"{name} s={shininess} {quantity}: bound {bound} > 1.5 x found {found}"
     return rows
 

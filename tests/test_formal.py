@@ -66,6 +66,7 @@ class _Wrapping(wiring.Component):
     """A blending unit whose red channel wraps past the maximum instead of saturating."""
 
     def __init__(self, cfg):
+        self._cfg = cfg
         self.inner = BlendingUnit(cfg)
         super().__init__(self.inner.signature)
 
@@ -80,6 +81,8 @@ class _Wrapping(wiring.Component):
             self.power_en.eq(inner.power_en), self.power_addr.eq(inner.power_addr),
             inner.power_data.eq(self.power_data),
         ]
+        if self._cfg.power_weight_frac:
+            m.d.comb += inner.power_next.eq(self.power_next)
         return m
 
 

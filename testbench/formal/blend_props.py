@@ -45,6 +45,8 @@ class BlendProperties(wiring.Component):
         members = {"ops": In(stream.Signature(op_layout(cfg))), "color_ready": In(1)}
         if cfg.specular_unit:
             members["power_data"] = In(cfg.power_data_bits)
+            if cfg.power_weight_frac:
+                members["power_next"] = In(cfg.power_data_bits)
         super().__init__(members)
 
     def elaborate(self, platform):
@@ -55,6 +57,8 @@ class BlendProperties(wiring.Component):
         m.d.comb += unit.color.ready.eq(self.color_ready)
         if cfg.specular_unit:
             m.d.comb += unit.power_data.eq(self.power_data)
+            if cfg.power_weight_frac:
+                m.d.comb += unit.power_next.eq(self.power_next)
         m.d.comb += Assume(~ResetSignal())
 
         op_in = stream_rule(m, unit.ops, Assume, "ops")
