@@ -45,8 +45,9 @@ def run(args) -> int:
     index = write_gallery(args.out, rendered, cfg, args.size)
     for figure, results in rendered:
         for r in results:
-            m = r.metrics
-            print(f"Figure {r.panel.key:<10} PSNR {m['psnr_db']:6.2f} dB, mean {m['mean_abs_lsb']:.3f} LSB, "
-                  f"max {m['max_abs_lsb']:6.2f} LSB against ideal  ({r.panel.title})")
+            m, c = r.metrics, r.metrics["covered"]
+            print(f"Figure {r.panel.key:<10} covered pixels: PSNR {c['psnr_db']:6.2f} dB, mean {c['mean_abs_lsb']:.3f} "
+                  f"LSB, max {c['max_abs_lsb']:6.2f} LSB; whole frame: PSNR {m['psnr_db']:6.2f} dB, mean "
+                  f"{m['mean_abs_lsb']:.3f} LSB; against ideal  ({r.panel.title})")
     print(f"gallery: {index}")
     return 0

@@ -104,14 +104,14 @@ def format_table(comparison: Comparison) -> str:
     n = comparison.lights
     lines = [
         f"{comparison.scene}, {comparison.size[0]}x{comparison.size[1]}, {n} bump light{'s' * (n != 1)}; "
-        "error against ideal in 8-bit LSBs; cost as mul/div/sqrt/lookup",
+        "error against ideal in 8-bit LSBs over the covered pixels; cost as mul/div/sqrt/lookup",
         "",
         f"| engine | PSNR dB | mean | max | per fragment | per light | total, {n} light{'s' * (n != 1)} "
         "| interpolated | other lights |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for row in comparison.rows:
-        m, ops = row.metrics, row.ops
+        m, ops = row.metrics["covered"], row.ops
         lines.append(
             f"| {row.name} | {_psnr(m['psnr_db'])} | {m['mean_abs_lsb']:.3f} | {m['max_abs_lsb']:.1f} "
             f"| {_short(ops.per_fragment)} | {_short(ops.per_light)} | {_short(ops.total(n))} "

@@ -42,8 +42,10 @@ def _number(value, digits=2):
 
 def _metric_rows(m: dict) -> list:
     rows = [
-        ("PSNR against ideal", f"{_number(m['psnr_db'])} dB"),
-        ("mean / max error", f"{_number(m['mean_abs_lsb'], 3)} / {_number(m['max_abs_lsb'])} LSB"),
+        ("PSNR against ideal, covered pixels", f"{_number(m['covered']['psnr_db'])} dB"),
+        ("mean / max error, covered pixels",
+         f"{_number(m['covered']['mean_abs_lsb'], 3)} / {_number(m['covered']['max_abs_lsb'])} LSB"),
+        ("PSNR / mean error, whole frame", f"{_number(m['psnr_db'])} dB / {_number(m['mean_abs_lsb'], 3)} LSB"),
         ("differing pixels", f"{m['differing_pixels']} of {m['pixels']}"),
         ("flat-shaded triangles", f"{100 * m['flat_triangles']:.1f} % of those the reference shades"),
     ]

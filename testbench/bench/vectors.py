@@ -59,9 +59,10 @@ def gate_column(cfg: EngineConfig, synthesize: bool):
 
 def format_table(rows, gates: dict) -> str:
     """The error table (scene × variant) and the gate table (variant, against the paper's constant vectors)."""
-    lines = ["| scene | vectors | PSNR dB | mean LSB | max LSB | flat-shaded triangles |",
+    lines = ["| scene | vectors | PSNR dB, covered | mean LSB, covered | max LSB | flat-shaded triangles |",
              "|---|---|---|---|---|---|"]
     for scene, variant, m in rows:
+        m = {**m, **m["covered"]}
         psnr = "inf" if math.isinf(m["psnr_db"]) else f"{m['psnr_db']:.2f}"
         lines.append(f"| {scene} | {variant} | {psnr} | {m['mean_abs_lsb']:.3f} | {m['max_abs_lsb']:.1f} "
                      f"| {100 * m['flat_triangles']:.1f} % |")
