@@ -165,7 +165,9 @@ def test_engine_units_and_memories_follow_the_configuration(engine_reports):
     units = report.by_unit()
     assert list(units) == ["blending unit", "light-loop controller", "palette", "power table", GLUE]
     assert sum(r.ram.ge for r in report.units) == report.hierarchical.ge
-    bits = {m["unit"]: m["bits"] for m in report.memories}
+    bits = {}
+    for m in report.memories:  # an interpolating power table is two banks
+        bits[m["unit"]] = bits.get(m["unit"], 0) + m["bits"]
     assert bits == {"palette": SMALL.palette_entries * 3 * SMALL.normal_bits,
                     "power table": SMALL.power_entries * SMALL.power_data_bits}
     assert report.transistors == 4 * report.total.ge
