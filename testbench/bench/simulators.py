@@ -88,8 +88,8 @@ def measure(scene: str, size, stall: float, seed: int) -> dict:
                 ("cocotb on Icarus", lambda: _engine("icarus", cfg, stream, stalls) if icarus else None),
                 ("cocotb on Verilator", lambda: _engine("cocotb-verilator", cfg, stream, stalls))]
         for name, run in runs:
-            print(f"measuring {name} ...", file=sys.stderr)
             rows[name] = run()
+            print(f"{name}: {rows[name]}", file=sys.stderr, flush=True)
     cycles = {row["cycles"] for row in rows.values() if row}
     if len(cycles) != 1:
         raise RuntimeError(f"the simulators disagree on the cycle count: {cycles}")

@@ -11,6 +11,7 @@ is the project's engines' order, so a cocotb run reports their cycle count.
 
 from __future__ import annotations
 
+from gbump.testbench.simulation.protocol import EngineError
 from gbump.testbench.simulation.stalls import StallPattern
 
 __all__ = ["Port", "FragmentDriver", "StateDriver", "TableLoader", "ColorSink"]
@@ -96,7 +97,6 @@ class StateDriver:
     def drive(self, firsts_offered: int) -> None:
         self.offered = self.next < firsts_offered
         if self.offered and self.next >= len(self.payloads):
-            from gbump.testbench.simulation.protocol import EngineError
             raise EngineError("cocotb bench: more first fragments than bump states")
         self.valid.set(int(self.offered))
         if self.offered:
@@ -120,12 +120,9 @@ class TableLoader:
     """
 
     def __init__(self, dut, power, palette):
-        self.power, self.palette = power, palette
-        self.ports = {}
-        for table in ("power", "palette") if power or palette else ():
-            if (power if table == "power" else palette):
-                self.ports[table] = (Port(getattr(dut, f"{table}_we")), Port(getattr(dut, f"{table}_addr")),
-                                     Port(getattr(dut, f"{table}_data")))
+        self.tables = {"power": power, "palette": palette}
+        self.ports = {name: tuple(Port(getattr(dut, f"{name}_{part}")) for part in ("we", "addr", "data"))
+                      for name, tables in self.tables.items() if tables}
         self.entry = -1
         self.length = 0
         self.selection = (-1, -1)
@@ -138,15 +135,15 @@ class TableLoader:
         """Begin loading power table ``power`` and/or palette ``palette`` (-1: keep that one)."""
         self.selection = (power, palette)
         self.entry = 0
-        self.length = max(len(self.power[power]) if power >= 0 else 0,
-                          len(self.palette[palette]) if palette >= 0 else 0)
+        self.length = max(len(self.tables["power"][power]) if power >= 0 else 0,
+                          len(self.tables["palette"][palette]) if palette >= 0 else 0)
 
     def drive(self) -> None:
         for table, index in zip(("power", "palette"), self.selection):
             if table not in self.ports:
                 continue
             we, addr, data = self.ports[table]
-            entries = (self.power if table == "power" else self.palette)[index] if index >= 0 else ()
+            entries = self.tables[table][index] if index >= 0 else ()
             if self.busy and self.entry < len(entries):
                 we.set(1)
                 addr.set(self.entry)
