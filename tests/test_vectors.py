@@ -10,6 +10,7 @@ comes from PyPI and always runs.
 """
 
 import fcntl
+import hashlib
 import os
 import re
 import shutil
@@ -123,8 +124,11 @@ def test_gbump_vectors_writes_a_folder_that_passes_in_verilator_binary(tmp_path,
         assert (out / name).is_file(), name
     assert os.access(out / "run_verilator.sh", os.X_OK)
     # A build folder kept across runs compiles Verilator's runtime once per machine, not per run.
-    mdir = cache_root().parent / "vectors-verilator" / verilator_version()
-    env = dict(os.environ, VERILATOR=str(Path(sys.executable).with_name("verilator-cli")), MDIR=str(mdir))
+    # Its make dependencies name the Verilator runtime's absolute path, so the folder is kept per installation.
+    verilator = Path(sys.executable).with_name("verilator-cli")
+    installation = hashlib.sha256(str(verilator.resolve()).encode()).hexdigest()[:12]
+    mdir = cache_root().parent / "vectors-verilator" / f"{verilator_version()}-{installation}"
+    env = dict(os.environ, VERILATOR=str(verilator), MDIR=str(mdir))
     mdir.parent.mkdir(parents=True, exist_ok=True)
     with open(mdir.parent / f"{mdir.name}.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)

@@ -101,8 +101,9 @@ class CocotbEngine:
     def _build(self):
         with tempfile.TemporaryDirectory(prefix="gbump-cocotb-") as tmp:
             verilog = generate_verilog(self.cfg, tmp)[0].read_bytes()
+        # A build links the installation's own cocotb libraries by absolute path: sys.prefix is in the key.
         key = hashlib.sha256(verilog + self.simulator.encode() + importlib.metadata.version("cocotb").encode()
-                             + " ".join(VERILATOR_ARGS + ICARUS_ARGS).encode()).hexdigest()[:12]
+                             + " ".join(VERILATOR_ARGS + ICARUS_ARGS).encode() + sys.prefix.encode()).hexdigest()[:12]
         directory = cache_root().parent / "cocotb" / f"{self.simulator}-{self.cfg.digest()}-{key}"
         directory.parent.mkdir(parents=True, exist_ok=True)
         with open(directory.parent / f"{directory.name}.lock", "w") as lock:
