@@ -60,11 +60,12 @@ def test_packing_matches_a_reference_integer():
 
 def test_a_value_out_of_its_field_is_an_error_naming_record_index_and_field():
     colours = {"r": np.array([0, 255, 256]), "g": np.zeros(3, int), "b": np.zeros(3, int)}
+    assert CFG.color_bits == 8  # the colours above are 8-bit codes
     with pytest.raises(GbumpError, match=r"^color 2: field r = 256 does not fit 8 unsigned bits$"):
         pack("color", CFG, colours)
-    entry = {"normal": np.array([[0, 0, -(1 << (CFG.normal_bits - 1)) - 1]])}
-    with pytest.raises(GbumpError, match=r"^palette entry 0: field normal\[2\] = -513 does not fit 10 signed bits$"):
-        pack("palette_entry", CFG, entry)
+    low = -(1 << (CFG.normal_bits - 1)) - 1
+    with pytest.raises(GbumpError, match=rf"^palette entry 0: field normal\[2\] = {low} does not fit {CFG.normal_bits} signed bits$"):
+        pack("palette_entry", CFG, {"normal": np.array([[0, 0, low]])})
     with pytest.raises(GbumpError, match=r"^color: the records have no field 'b'$"):
         pack("color", CFG, {"r": colours["g"], "g": colours["g"]})
 
@@ -72,7 +73,8 @@ def test_a_value_out_of_its_field_is_an_error_naming_record_index_and_field():
 def test_a_k_code_past_its_width_is_reported_with_the_triangle():
     stream, _ = random_stream(CFG, 50, 4, seed=1)
     stream.triangles["k"][2, 1] = 1 << CFG.k_bits
-    with pytest.raises(GbumpError, match=r"^bump state 2: field lights\[1\]\.k = 512 does not fit 9 unsigned bits$"):
+    with pytest.raises(GbumpError, match=rf"^bump state 2: field lights\[1\]\.k = {1 << CFG.k_bits} "
+                                         rf"does not fit {CFG.k_bits} unsigned bits$"):
         pack_stream(stream, plan_stream(stream))
 
 
