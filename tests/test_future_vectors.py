@@ -40,10 +40,13 @@ def test_interpolated_vectors_cure_flat_shading():
 def test_table_and_gate_column(capsys):
     cfg = EngineConfig()
     assert gate_column(cfg, synthesize=False) == "-"
-    rows = [("s", name, {"psnr_db": 30.0, "mean_abs_lsb": 1.0, "max_abs_lsb": 9.0, "flat_triangles": 0.5})
+    # A comparison's figures: the whole frame's, and the covered pixels' under "covered" (the table's).
+    rows = [("s", name, {"psnr_db": 40.0, "mean_abs_lsb": 0.5, "max_abs_lsb": 9.0, "flat_triangles": 0.5,
+                         "covered": {"psnr_db": 30.0, "mean_abs_lsb": 1.0, "max_abs_lsb": 9.0, "pixels": 100}})
             for name in VARIANTS]
     table = format_table(rows, {"constant": 1000.0, "interpolated H": 1500.0, "interpolated L and H": "-"})
     assert table.count("| s |") == 3 and "50.0 %" in table
+    assert table.count("| 30.00 | 1.000 | 9.0 |") == 3 and "40.00" not in table
     assert "| interpolated H | 1,500 | × 1.50 |" in table and "| interpolated L and H | - | - |" in table
     assert main(["bench", "vectors", "--scenes", "flat-artifact", "--size", "24x18"]) == 0
     out = capsys.readouterr().out

@@ -240,14 +240,19 @@ def test_bad_config_and_jobs_exit_2(tmp_path, capsys):
 
 
 def test_sweep_points_each_and_grid():
-    each = parse_sweep("[values]\nn_lights = [1, 2]\nnormal_bits = [6, 10]\n")
-    # normal_bits = 10 and n_lights = 4 are the defaults: the base appears once.
-    assert [(c.n_lights, c.normal_bits) for c in each.configs()] == [(1, 10), (2, 10), (4, 6), (4, 10)]
+    default = EngineConfig()
+    each = parse_sweep(f"[values]\nn_lights = [1, 2]\nnormal_bits = [6, {default.normal_bits}]\n")
+    # n_lights = 4 and the default normal_bits are the base: the base appears once.
+    assert default.n_lights == 4
+    nb = default.normal_bits
+    assert [(c.n_lights, c.normal_bits) for c in each.configs()] == [(1, nb), (2, nb), (4, 6), (4, nb)]
     grid = parse_sweep("mode = 'grid'\n[base]\nn_lights = 2\n[values]\nspecular_unit = [true, false]\n"
                        "normal_source = ['palette', 'direct']\n")
     assert len(grid.configs()) == 4 and all(c.n_lights == 2 for c in grid.configs())
     paper = PAPER_SWEEP.configs()
-    assert len(paper) == len({c.digest() for c in paper}) == 15
+    # Every swept value off the default is a point of its own; the values equal to the default are the one base.
+    off_default = sum(v != getattr(default, name) for name, vals in PAPER_SWEEP.values.items() for v in vals)
+    assert len(paper) == len({c.digest() for c in paper}) == off_default + 1
     assert {c.n_lights for c in paper} == {1, 2, 3, 4} and {c.power_entries for c in paper} == {64, 128, 256, 512, 1024}
     accuracy = ACCURACY_SWEEP.configs()
     assert len(accuracy) == 11 and all(c.n_lights in (1, 4) for c in accuracy)

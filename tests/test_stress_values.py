@@ -51,7 +51,15 @@ def facing(lights, shininess=20, pattern="flat"):
 def test_lights_along_the_normal_grazing_and_in_the_plane():
     along, _ = check_frame(facing([("0, 0, 1", 0.8)]))
     grazing, _ = check_frame(facing([("1, 0, 1e-7", 0.8)]))
-    both, _ = check_frame(facing([("0, 0, 1", 0.5), ("1, 0, 1e-7", 0.5), ("0, 1, 0", 0.5), ("-1, -1, 0", 0.5)]))
+    # The three lights off the normal meet the flat map at B·H = cos 45°: with a shininess whose power there
+    # rounds to zero in every entry the read can touch (the nearest or the two interpolated, plus one), their
+    # specular term is exactly zero, whatever the width of the power table's entries.
+    shininess = 40
+    table = np.asarray(power_table(DEFAULT, shininess))
+    reach = int(np.floor(np.sqrt(0.5) * (DEFAULT.power_entries - 1) + 0.5)) + 2
+    assert not np.any(table[:reach]) and np.any(table)
+    both, _ = check_frame(facing([("0, 0, 1", 0.5), ("1, 0, 1e-7", 0.5), ("0, 1, 0", 0.5), ("-1, -1, 0", 0.5)],
+                                 shininess))
     inside = along.image.sum(axis=2) > 0
     assert inside.sum() > 300
     assert np.all(along.image[inside] > grazing.image[inside])
