@@ -139,28 +139,41 @@ def aligned_diffuse_stream(cfg, count, rng):
     return FloatFragmentStream(cfg, tri, frag)
 
 
-def test_whole_diffuse_path_nearly_reaches_its_bound():
+@pytest.mark.parametrize("normal_bits", [None, 10])
+def test_whole_diffuse_path_nearly_reaches_its_bound(normal_bits):
     cfg = EngineConfig(normal_source="direct", specular_unit=False)
+    cfg = cfg if normal_bits is None else cfg.replace(normal_bits=normal_bits)
     floats = aligned_diffuse_stream(cfg, 2000, np.random.default_rng(5))
     assert len(floats.fragments) > 50
     fixed = quantize_stream(floats)
     err = np.abs(fragment_stage_fixed(fixed) - fragment_stage_float(floats) * cfg.color_max)
     bound = fragment_error_bound(cfg, 1.0).output_lsb
     assert err.max() <= bound
-    # The rest of the gap: a saturated component (in the bound) cannot coexist
-    # with a small diffuse term, and the roundings need not all go one way.
-    assert err.max() >= 0.65 * bound
+    # The stream drives the normal's rounding to its worst case; where that error
+    # dominates the bound (10-bit normals) the bound is nearly reached. The rest of
+    # the gap: a saturated component (in the bound) cannot coexist with a small
+    # diffuse term, and the roundings need not all go one way. With the default's
+    # 13-bit normals the intensity and colour roundings dominate, and those the
+    # stream does not align.
+    if normal_bits == 10:
+        assert err.max() >= 0.65 * bound
 
 
 @pytest.mark.parametrize("cfg", CONFIGS, ids=lambda c: f"nb{c.normal_bits}-vb{c.vector_bits}")
 def test_a_highlight_peak_reads_the_last_entry_and_diffuse_reaches_one(cfg):
     """±1.0 are codes: B = H = L along an axis give exactly 1.0 in both units
     (where the rescale's shortfall is under half a table step: docs/numerics.md)."""
+    if 2.0 ** (-2 * (cfg.normal_bits - 1)) * (cfg.power_entries - 1) * 2 ** cfg.power_weight_frac >= 0.5:
+        # Coarse normals (nb = 6): the shortfall exceeds half a weight LSB, so an
+        # interpolating read falls short of the peak (docs/numerics.md); the
+        # nearest entry absorbs it (under half a table step).
+        cfg = cfg.replace(power_interp="nearest")
     axes = np.vstack([np.eye(3), -np.eye(3)])
     b = signed_code(axes, cfg.normal_bits)
     v = signed_code(axes, cfg.vector_bits)
     dot = raw_dot(b, v)
-    assert np.all(power_address(cfg, dot) == cfg.power_entries - 1)
+    # The last entry with weight 0 (the address carries the weight's fraction bits).
+    assert np.all(power_address(cfg, dot) == (cfg.power_entries - 1) << cfg.power_weight_frac)
     assert np.all(diffuse_intensity(cfg, dot) == cfg.intensity_one)
     # The whole stage: a white highlight on a black texel is white.
     floats = aligned_diffuse_stream(cfg.replace(n_lights=1), 1, np.random.default_rng(0))

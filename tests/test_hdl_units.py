@@ -172,6 +172,8 @@ def _blend_with_table(cfg):
         m.submodules.table = table = PowerTable(cfg)
         m.d.comb += [table.r_en.eq(blend.power_en), table.r_addr.eq(blend.power_addr),
                      blend.power_data.eq(table.r_data)]
+        if cfg.power_weight_frac:
+            m.d.comb += blend.power_next.eq(table.r_next)
     return m, blend, table
 
 

@@ -15,7 +15,7 @@ def test_power_table_endpoints_and_shape():
     assert t.shape == (256,) and t[0] == 0 and t[-1] == cfg.power_one
     assert np.all(np.diff(t) >= 0)
     assert np.all(power_table(cfg, 0.0) == cfg.power_one)  # 0**0 = 1
-    assert np.array_equal(power_table(cfg, 1.0), np.floor(np.arange(256) / 255 * 256 + 0.5))
+    assert np.array_equal(power_table(cfg, 1.0), np.floor(np.arange(256) / 255 * cfg.power_one + 0.5))
 
 
 @pytest.mark.parametrize("bad", [-1.0, float("nan"), float("inf")])

@@ -64,6 +64,8 @@ class _BlendWithTable(Elaboratable):
         m.submodules.blend, m.submodules.table = self.blend, self.table
         m.d.comb += [self.table.r_en.eq(self.blend.power_en), self.table.r_addr.eq(self.blend.power_addr),
                      self.blend.power_data.eq(self.table.r_data)]
+        if self.table.cfg.power_weight_frac:
+            m.d.comb += self.blend.power_next.eq(self.table.r_next)
         return m
 
 
