@@ -12,7 +12,7 @@ from gbump.model.limits import check_frame
 from gbump.model.presets import PRESETS, preset_config
 
 __all__ = ["add_config_option", "config_from_args", "add_jobs_option", "apply_jobs", "add_executor_options",
-           "positive_int", "progress_display", "parse_size"]
+           "positive_int", "progress_display", "parse_size", "compare_lines"]
 
 
 def add_config_option(parser: argparse.ArgumentParser) -> None:
@@ -121,3 +121,15 @@ class _Bar:
 
     def describe(self, text: str) -> None:
         self.bars.update(self.task, description=text)
+
+
+def compare_lines(against: str, metrics: dict, bound: str = "") -> list[str]:
+    """The two lines of a comparison's report: the whole frame, then the covered pixels
+    (``gbump.model.metrics``; a PSNR of None is that of equal images)."""
+    def psnr(m):
+        return "inf" if m["psnr_db"] is None else f"{m['psnr_db']:.2f}"
+    c = metrics["covered"]
+    return [f"against {against}, whole frame: PSNR {psnr(metrics)} dB, max {metrics['max_abs_lsb']:.2f} LSB{bound}, "
+            f"mean {metrics['mean_abs_lsb']:.3f} LSB, {metrics['differing_pixels']} of {metrics['pixels']} pixels differ",
+            f"against {against}, covered pixels ({c['pixels']}): PSNR {psnr(c)} dB, max {c['max_abs_lsb']:.2f} LSB, "
+            f"mean {c['mean_abs_lsb']:.3f} LSB"]

@@ -20,6 +20,8 @@ tests run a small one, ``make verify`` a large one.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from gbump.model.config import EngineConfig
@@ -53,7 +55,15 @@ def _error(cfg, normals):
 
 def _big_error_normals(cfg, count, rng, radial=False):
     """Unit normals whose quantization error is large: every component near half an LSB,
-    or (``radial``) the error pointing along the normal itself."""
+    or (``radial``) the error pointing along the normal itself. Each search draws from one
+    pool per normal width (made once: the candidates cost more than the search itself)."""
+    pool = _pool(cfg.normal_bits, 4 * count, radial)
+    return pool[rng.permutation(len(pool))[:count]]
+
+
+@functools.cache
+def _pool(normal_bits, count, radial):
+    cfg, rng = EngineConfig(normal_bits=normal_bits), np.random.default_rng(normal_bits)
     lsb = 1.0 / signed_scale(cfg.normal_bits)
     found = []
     total = 0
@@ -98,7 +108,8 @@ def dot_search(cfg: EngineConfig, size: int, rng) -> dict:
 def _specular_candidates(cfg, shininess, size, rng, top=0.9):
     """Normals, half vectors and their fixed and float fs, where the bound's profile is near its top."""
     bound = fragment_error_bound(cfg, shininess, 1)
-    least, _, region = specular_profile(cfg, shininess, bound.dot)
+    profile = specular_profile(cfg, shininess, bound.dot)
+    region = profile.bound
     grid = np.linspace(0.0, 1.0, len(region) + 1)
     hot = np.flatnonzero(region >= top * region.max())
     # Errors along the normal matter near B·H = 1, errors across it near B·H = 0.
@@ -128,8 +139,13 @@ def specular_search(cfg: EngineConfig, shininess: float, size: int, rng) -> floa
     return float(np.abs(err).max())
 
 
-def _worst_light_at(cfg, shininess, target, size, rng, sign):
-    """Normal and half vector whose fs error (of ``sign``) is largest with a float fs of at most ``target``."""
+def _worst_light_at(cfg, shininess, target, size, rng, sign, fill=False):
+    """Normal and half vector whose fs error (of ``sign``) is largest with a float fs of at most ``target``.
+
+    ``fill``: instead, the one whose fs on the side ``sign`` favours reaches ``target`` (the fixed
+    fs for ``sign > 0``, the float one otherwise) while the other side's is least: m such lights
+    just saturate one side's sum and leave the other's as low as it can be.
+    """
     x = target ** (1.0 / shininess) if shininess else 1.0
     # Errors along the normal matter near B·H = 1, errors across it near B·H = 0.
     normals = np.repeat(np.vstack([_big_error_normals(cfg, size // 2 + 1, rng, radial=True),
@@ -138,7 +154,11 @@ def _worst_light_at(cfg, shininess, target, size, rng, sign):
     cosines = np.clip(x - rng.random(len(normals)) * spread, 0, 1)
     halves = _tilted(normals, _error(cfg, normals) * rng.choice([-1.0, 1.0], (len(normals), 1)), cosines)
     err, exact = _specular_errors(cfg, shininess, normals, halves)
-    score = np.where(exact <= target, sign * err, -np.inf)
+    if fill:
+        high, low = (exact + err, exact) if sign > 0 else (exact, exact + err)
+        score = np.where(high >= target, -low, -np.inf)
+    else:
+        score = np.where(exact <= target, sign * err, -np.inf)
     best = np.argsort(-score)[:8]
     return normals[best], halves[best], exact[best]
 
@@ -153,12 +173,14 @@ def output_search(cfg: EngineConfig, shininess: float, lights: int, size: int, r
     """
     worst = 0.0
     # Where one light errs most (below fs = 1 for s < 1: x**s is steep near 0).
-    least, _, region = specular_profile(cfg, shininess, fragment_error_bound(cfg, shininess, 1).dot)
-    peak = float(least[np.argmax(region)]) if shininess else 1.0
+    profile = specular_profile(cfg, shininess, fragment_error_bound(cfg, shininess, 1).dot)
+    peak = float(profile.least[np.argmax(profile.bound)]) if shininess else 1.0
+    targets = lambda m: [(t, False) for t in sorted({min(1.0, 1.0 / m), min(1.0, 0.95 / m),  # noqa: E731
+                                                        min(1.0, 1.02 * peak + 1e-4)})] + [(1.0 / m, True)]
     for sign in (-1.0, 1.0):
         for m in range(1, lights + 1):
-            for target in sorted({min(1.0, 1.0 / m), min(1.0, 0.95 / m), min(1.0, 1.02 * peak + 1e-4)}):
-                normals, halves, _ = _worst_light_at(cfg, shininess, target, size, rng, sign)
+            for target, fill in targets(m):
+                normals, halves, _ = _worst_light_at(cfg, shininess, target, size, rng, sign, fill)
                 worst = max(worst, _output_variants(cfg, shininess, lights, m, normals, halves, sign, size, rng))
     return worst
 
@@ -170,7 +192,7 @@ def _beside(code, sign, cmax):
 
 def _output_variants(cfg, shininess, n, m, normals, halves, sign, size, rng):
     """One fragment per triangle: m worst lights and n - m dark ones, colours at their rounding corners."""
-    count = 32 * size
+    count = 2 * size
     cmax = cfg.color_max
     pick = rng.integers(0, len(normals), count)
     normal, half = normals[pick], halves[pick]
@@ -185,18 +207,27 @@ def _output_variants(cfg, shininess, n, m, normals, halves, sign, size, rng):
     top = cmax if sign > 0 else cmax - 1
     spec = np.where(worst[None, :], _beside(top, sign, cmax), _beside(1 if sign > 0 else 0, sign, cmax))
     tri["specular_color"] = np.broadcast_to(spec[:, :, None], (count, n, 3))
+    # Small codes (the specular sum fills the output), or large ones whose sum, on a Gouraud
+    # code below it, lands on a lit colour that the texel's product rounds most.
     small = rng.integers(1 if sign > 0 else 0, 3, (count, 1))
-    tri["diffuse_color"] = np.broadcast_to(_beside(small, sign, cmax)[:, :, None], (count, n, 3))
+    large = cmax - rng.integers(0, cmax // (2 * n) + 1, (count, 1)) // 1
+    diffuse = np.where(rng.random((count, 1)) < 0.5, small, np.maximum(large // n, 1))
+    tri["diffuse_color"] = np.broadcast_to(_beside(diffuse, sign, cmax)[:, :, None], (count, n, 3))
     if not cfg.specular_unit:
         tri["diffuse_color"] = _beside(np.floor(rng.random((count, 1, 1)) * cmax / n), sign, cmax)
     tri["k"] = 1.0
     tri["enable"] = (1 << n) - 1
     tri["shininess"] = shininess
-    frag = np.zeros(count, dtype=float_fragment_dtype(cfg))
-    frag["triangle"] = np.arange(count)
-    frag["normal"] = normal
-    frag["texel"] = (rng.choice([cmax, cmax, cmax - 1, cmax - 2], count) / cmax)[:, None]
-    frag["gouraud"] = (rng.choice([0.0, 0.5 - 1e-6, 1.0], count) / cmax)[:, None]
+    # Every Gouraud code on every triangle: the one whose lit colour, times the texel, rounds by
+    # almost half a code (the same codes on both sides, as the bound assumes).
+    codes = cmax + 1
+    frag = np.zeros(count * codes, dtype=float_fragment_dtype(cfg))
+    frag["triangle"] = np.repeat(np.arange(count), codes)
+    frag["normal"] = np.repeat(normal, codes, axis=0)
+    texel = rng.choice([cmax, cmax - 1, cmax - 1, cmax - 2], count)
+    texel = np.where(rng.random(count) < 0.25, rng.integers(cmax // 2, cmax + 1, count), texel)
+    frag["texel"] = (np.repeat(texel, codes) / cmax)[:, None]
+    frag["gouraud"] = (np.tile(np.arange(codes), count) / cmax)[:, None]
     floats = FloatFragmentStream(cfg, tri, frag)
     return float(np.abs(fragment_stage_fixed(quantize_stream(floats)) - fragment_stage_float(floats) * cmax).max())
 

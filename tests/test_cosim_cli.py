@@ -3,6 +3,7 @@
 import json
 
 import numpy as np
+import pytest
 
 from cosim_testing import verilator
 from gbump.__main__ import main
@@ -19,6 +20,12 @@ def test_the_default_scene_co_verifies(capsys):
     assert set(doc["seconds"]) == {"render", "engine", "build"}
     assert doc["coverage"]["lights_used_2"] == doc["fragments"]
     assert doc["counters"]["input_stall_cycles"] > 0
+    # The frames compared as every comparison is: whole frame, and the covered pixels.
+    compare = doc["compare"]
+    assert compare["against"] == "model" and compare["pixels"] == 64 * 48
+    assert compare["max_abs_lsb"] == 0 and compare["psnr_db"] is None
+    assert set(compare["covered"]) == {"psnr_db", "mean_abs_lsb", "max_abs_lsb", "pixels"}
+    assert 0 < compare["covered"]["pixels"] < compare["pixels"] and compare["covered"]["max_abs_lsb"] == 0
 
 
 class _Corrupting:
@@ -56,6 +63,10 @@ def test_json_mismatches_name_pixel_triangle_inputs_expected_and_got(tmp_path, c
     assert set(first) == {"pixel", "fragment", "triangle", "inputs", "expected", "got"}
     assert abs(np.array(first["expected"]) - np.array(first["got"])).sum() == 1
     assert "normal" in first["inputs"] and "index" in first["inputs"]
+    # One LSB off in one channel, on covered pixels only: the covered mean is the larger.
+    whole, covered = doc["compare"], doc["compare"]["covered"]
+    assert whole["max_abs_lsb"] == covered["max_abs_lsb"] == pytest.approx(1.0)
+    assert covered["mean_abs_lsb"] > whole["mean_abs_lsb"] > 0
 
 
 def test_bad_input_exits_2(capsys, tmp_path):

@@ -48,6 +48,13 @@ def test_exploration_writes_the_outputs_with_the_default_on_the_front(local_run)
     rows = _points(local_run)
     assert len(rows) == 6 and {r["name"] for r in rows} >= set(PRESETS)
     assert sum(r["on_front"] == "True" for r in rows) == len(front["points"])
+    # Each comparison over the whole frames and over the covered pixels (fewer, worse on average).
+    for point in front["points"]:
+        for mode in ("float", "ideal"):
+            assert point[f"covered_max_{mode}"] == point[f"max_{mode}"] > 0
+            assert point[f"covered_mean_{mode}"] > point[f"mean_{mode}"] > 0
+            assert point[f"covered_psnr_{mode}"] < point[f"psnr_{mode}"]
+        assert 0 < point["covered_pixels"] < 32 * 24
     for name in ("front_bound.png", "front_error.png"):
         assert (local_run / name).read_bytes()[:4] == b"\x89PNG"
     assert 'src="front_bound.png"' in (local_run / "index.html").read_text()

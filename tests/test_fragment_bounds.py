@@ -77,7 +77,7 @@ def test_power_table_stage_within_bound_and_tight(cfg, generator, shininess, req
     fs = specular_intensity(cfg, table, np.zeros(len(x), np.intp), power_address(cfg, dot)) / cfg.intensity_one
     err = np.abs(fs - exact)
     # With an exact dot product only the address's and the entries' roundings remain.
-    bound = specular_profile(cfg, shininess, 0.0)[2].max()
+    bound = specular_profile(cfg, shininess, 0.0).bound.max()
     assert err.max() <= bound
     if shininess == 0:
         assert err.max() == 0.0

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gbump.common import add_config_option, config_from_args, parse_size
+from gbump.common import add_config_option, compare_lines, config_from_args, parse_size
 from gbump.testbench.simulation.cosim import ENGINES
 
 NAME = "cosim"
@@ -84,6 +84,10 @@ def _print_report(args, report, written):
     print(f"  {r.cycles} cycles ({per:.2f} per fragment, {report.light_cycles} fragment-light cycles), "
           f"model {report.seconds['render']:.2f} s, RTL {report.seconds['engine']:.2f} s"
           + (f", build {report.seconds['build']:.1f} s" if report.seconds["build"] else ""))
+    if report.compare is not None:
+        from gbump.model.metrics import json_ready
+        for line in compare_lines("the model", json_ready(report.compare)):
+            print(f"  RTL {line}")
     for m in report.mismatches:
         print(f"  pixel {tuple(m['pixel'])}: triangle {m['triangle']}, fragment {m['fragment']}, "
               f"inputs {m['inputs']}: expected {m['expected']}, got {m['got']}")

@@ -11,7 +11,7 @@ from gbump.model.errors import AccuracyWarning, GbumpError
 
 from gbump.model.progress import task
 
-from gbump.common import add_config_option, add_jobs_option, apply_jobs, config_from_args, parse_size
+from gbump.common import add_config_option, add_jobs_option, apply_jobs, compare_lines, config_from_args, parse_size
 
 NAME = "render"
 HELP = "render a scene (built-in name or TOML file) with the fixed engine, its float twin or the ideal reference"
@@ -110,12 +110,6 @@ def _print(report):
     if "compare" in report:
         c = report["compare"]
         bound = f", bound {c['bound_lsb']:.2f}" if "bound_lsb" in c else ""
-        psnr = "inf" if c["psnr_db"] is None else f"{c['psnr_db']:.2f}"
-        print(f"against {c['mode']}, whole frame: PSNR {psnr} dB, max {c['max_abs_lsb']:.2f} LSB{bound}, "
-              f"mean {c['mean_abs_lsb']:.3f} LSB, {c['differing_pixels']} of {c['pixels']} pixels differ")
-        k = c["covered"]
-        psnr = "inf" if k["psnr_db"] is None else f"{k['psnr_db']:.2f}"
-        print(f"against {c['mode']}, covered pixels ({k['pixels']}): PSNR {psnr} dB, max {k['max_abs_lsb']:.2f} LSB, "
-              f"mean {k['mean_abs_lsb']:.3f} LSB")
+        print("\n".join(compare_lines(c["mode"], c, bound)))
     if "out" in report:
         print(f"wrote {report['out']}")

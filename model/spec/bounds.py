@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -21,7 +22,8 @@ from gbump.model.spec.fixedpoint import signed_scale
 from gbump.model.spec.power_table import check_shininess
 from gbump.model.spec.record_fields import interpolates
 
-__all__ = ["StageBounds", "fragment_error_bound", "power_modulus", "specular_profile", "dda_error_bound"]
+__all__ = ["StageBounds", "SpecularProfile", "fragment_error_bound", "power_modulus", "specular_profile",
+           "dda_error_bound"]
 
 
 @dataclass(frozen=True)
@@ -86,12 +88,23 @@ _GRID = 1 << 19   # intervals of B·H on which the specular profile is evaluated
 _BINS = 1 << 10   # intervals of fs on which the profile is handed to the sum
 
 
-def specular_profile(cfg: EngineConfig, shininess: float, dot_error: float):
+class SpecularProfile(NamedTuple):
+    """Per interval [a, b] of a fine grid of the float B·H: the float fs there lies in
+    [least, most], the fixed fs in [least_fixed, most_fixed], and ``|fs_q - fs| <= bound``."""
+
+    least: np.ndarray
+    most: np.ndarray
+    least_fixed: np.ndarray
+    most_fixed: np.ndarray
+    bound: np.ndarray
+
+
+def specular_profile(cfg: EngineConfig, shininess: float, dot_error: float) -> SpecularProfile:
     """The power-table read's error against the float fs, as a function of fs.
 
-    Returns ``(least_float, least_fixed, bound)``: on each interval [a, b] of
-    a fine grid of the float B·H, the least float fs, the least fixed fs, and
-    a bound on ``|fs_q - fs|`` for every fragment whose float B·H lies in it.
+    Returns a :class:`SpecularProfile`: on each interval [a, b] of a fine
+    grid of the float B·H, the range of the float fs and of the fixed fs,
+    and a bound on ``|fs_q - fs|`` for every fragment whose float B·H lies in it.
     ``docs/numerics.md`` ("The specular generator") derives it: the fixed
     stage reads the table at a B·H within ``reach`` of the float one; the
     read of the loaded (rounded) entries, g, is monotone (the nearest entry,
@@ -122,7 +135,7 @@ def specular_profile(cfg: EngineConfig, shininess: float, dot_error: float):
         lipschitz = 0.5 * (b - a) * (slope_g + slope_f)
         up = np.minimum(g(b + reach) - f(a), np.maximum(g(a + reach) - f(a), g(b + reach) - f(b)) + lipschitz)
         down = np.minimum(f(b) - g(a - reach), np.maximum(f(a) - g(a - reach), f(b) - g(b - reach)) + lipschitz)
-        least_read = g(a - reach)
+        least_read, most_read = g(a - reach), g(b + reach)
     else:
         reach = dot_error
         # The nearest sample: a step function that steps at the midpoints between samples.
@@ -132,12 +145,12 @@ def specular_profile(cfg: EngineConfig, shininess: float, dot_error: float):
         # g(x + r) reaches its value at b + r from the step below that sample on.
         up = values[top] - f(np.maximum(a, mids[top] - reach))
         down = f(np.minimum(b, mids[bottom + 1] + reach)) - values[bottom]
-        least_read = values[bottom]
+        least_read, most_read = values[bottom], values[top]
     bound = np.maximum(np.maximum(up, down), 0.0)
     shift = cfg.power_data_bits - 1 + cfg.power_weight_frac - cfg.intensity_frac_bits
     rounding = 2.0 ** -(cfg.intensity_frac_bits + 1) if shift > 0 and s != 0 else 0.0
     bound = bound * (1 + _EPS) + rounding + _EPS
-    return f(a), np.maximum(least_read - rounding, 0.0), bound
+    return SpecularProfile(f(a), f(b), np.maximum(least_read - rounding, 0.0), most_read + rounding, bound)
 
 
 def _range_max(values, first, last):
@@ -157,16 +170,17 @@ def _range_max(values, first, last):
     return out
 
 
-def _envelope(least, bound):
-    """The error at intensity v is at most the largest bound whose least intensity is at most v:
-    a non-decreasing step function of v, as its value on each of ``_BINS`` intervals of v."""
-    order = np.argsort(least, kind="stable")
-    ranked, worst = least[order], np.maximum.accumulate(bound[order])
+def _envelope(least, most, bound):
+    """The error at intensity v is at most the largest bound of the intervals whose intensity
+    range [least, most] holds v: a step function of v, as its value on each of ``_BINS``
+    intervals of v. ``least`` and ``most`` are non-decreasing (the grid's order), so the
+    intervals that meet a bin are a contiguous run of the grid: a range maximum."""
     edges = np.linspace(0.0, 1.0, _BINS + 1)
-    # Bin j holds v in [edges[j], edges[j+1]): every point whose least value is below its top.
-    upto = np.searchsorted(ranked, edges[1:], "left") - 1
-    values = np.where(upto >= 0, worst[np.maximum(upto, 0)], 0.0)
-    values[-1] = worst[-1]
+    # Bin j holds v in [edges[j], edges[j+1]) (the last one also 1.0 and above).
+    first = np.searchsorted(most, edges[:-1], "left")
+    last = np.searchsorted(least, edges[1:], "left") - 1
+    last[-1] = len(least) - 1
+    values = np.where(last >= first, _range_max(bound, first, last), 0.0)
     return edges[:-1], values
 
 
@@ -245,7 +259,8 @@ def fragment_error_bound(cfg: EngineConfig, shininess: float, lights: int | None
     round_f = 2.0 ** -(f + 1) if cfg.dot_frac_bits > f else 0.0
     diffuse = dot + round_f
     k_error = 0.0 if unit_k else 2.0 ** -cfg.k_bits + 2.0 ** -(f + 1)
-    least, least_fixed, region = specular_profile(cfg, shininess, dot)
+    profile = specular_profile(cfg, shininess, dot)
+    region = profile.bound
     specular = float(region.max())
     diffuse_term = diffuse + k_error + half_color + (diffuse + k_error) * half_color if cfg.diffuse_unit else 0.0
     specular_term = (specular + k_error) * (1 + half_color) + half_color if cfg.specular_unit else 0.0
@@ -254,9 +269,9 @@ def fragment_error_bound(cfg: EngineConfig, shininess: float, lights: int | None
         # Outside saturation the float sum stays under 1.0, or the fixed one
         # does: each side's intensities bound the errors on that side.
         sides = []
-        for floor in (least, least_fixed):
+        for floor, top in ((profile.least, profile.most), (profile.least_fixed, profile.most_fixed)):
             kinds = [_constant(diffuse + k_error)] * diffuse_lights
-            kinds += [_envelope(floor, region + k_error)] * specular_lights
+            kinds += [_envelope(floor, top, region + k_error)] * specular_lights
             sides.append(kinds)
         return _saturating_sum_error(*sides, half_color)
 

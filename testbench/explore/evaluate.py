@@ -4,8 +4,8 @@
 the flat synthesis flow (GE, flip-flops, RAM bits; cached by the gate
 counter on the worker), the bump map's storage per texel, the derived error
 bound at :data:`SHININESS`, and per scene the fixed rendering against float
-and ideal (of the engine with both units) over the covered pixels, and the
-light loop's cycles.
+and ideal (of the engine with both units), over the whole frames and over
+the covered pixels (``compare_columns``), and the light loop's cycles.
 :func:`cached_point` and :func:`store_point` keep each result under
 ``$GBUMP_CACHE/explore/``, keyed by the configuration's digest, the scenes,
 the frame size and :func:`tool_version`, on the machine that runs
@@ -18,21 +18,20 @@ import functools
 import hashlib
 import importlib.metadata
 import json
+import math
 from pathlib import Path
-
-import numpy as np
 
 from gbump.model.cache import cache_dir
 from gbump.model.config import EngineConfig
 from gbump.model.files import write_json
-from gbump.model.image_io import to_float
+from gbump.model.metrics import compare_images
 from gbump.model.pipeline.prepare import prepare_scene
 from gbump.model.pipeline.render import build_frame, render_frame
 from gbump.model.scene.description import load_scene
 from gbump.model.skip.frame import light_cycles
 from gbump.model.spec.bounds import fragment_error_bound
 
-__all__ = ["SHININESS", "storage_bits", "bound_figures", "covered_errors", "evaluate_point", "tool_version",
+__all__ = ["SHININESS", "storage_bits", "bound_figures", "compare_columns", "evaluate_point", "tool_version",
            "point_key", "cached_point", "store_point"]
 
 # The shininess values of the bound columns: the paper's figures run from 8 to 128.
@@ -55,18 +54,30 @@ def bound_figures(cfg: EngineConfig) -> dict:
     return row
 
 
-def _covered(size, xy) -> np.ndarray:
-    """(h, w) mask of the pixels some fragment wrote."""
-    width, height = size
-    mask = np.zeros(height * width, bool)
-    mask[np.asarray(xy[1], np.int64) * width + np.asarray(xy[0], np.int64)] = True
-    return mask.reshape(height, width)
+def _pooled(parts) -> dict:
+    """``compare_images`` figures of several frames taken as one set of pixels: the
+    means weighted by pixels, the PSNR of the pooled mean square error."""
+    pixels = sum(p["pixels"] for p in parts)
+    if not pixels:
+        return {"psnr_db": math.inf, "mean_abs_lsb": 0.0, "max_abs_lsb": 0.0, "pixels": 0}
+    mse = sum(10.0 ** (-p["psnr_db"] / 10) * p["pixels"] for p in parts) / pixels
+    return {"psnr_db": math.inf if mse == 0 else -10 * math.log10(mse),
+            "mean_abs_lsb": sum(p["mean_abs_lsb"] * p["pixels"] for p in parts) / pixels,
+            "max_abs_lsb": max(p["max_abs_lsb"] for p in parts), "pixels": pixels}
 
 
-def covered_errors(fixed, other) -> np.ndarray:
-    """|fixed − other| in 8-bit LSBs, every channel of every covered pixel (background left out)."""
-    diff = np.abs(to_float(fixed.image, fixed.color_max) - to_float(other.image)) * 255
-    return diff[_covered(fixed.size, fixed.xy)].ravel()
+def compare_columns(mode: str, frames) -> dict:
+    """The columns of one comparison (``gbump.model.metrics``) over ``frames``, each a
+    ``compare_images`` report: whole frame ``psnr_MODE``, ``mean_MODE``, ``max_MODE``
+    and ``covered_psnr_MODE``, ``covered_mean_MODE``, ``covered_max_MODE``, ``covered_pixels``.
+    An infinite PSNR (equal frames) is left empty: CSV and JSON have no infinity."""
+    columns = {}
+    for prefix, figures in (("", _pooled(frames)), ("covered_", _pooled([f["covered"] for f in frames]))):
+        columns[f"{prefix}psnr_{mode}"] = None if math.isinf(figures["psnr_db"]) else figures["psnr_db"]
+        columns[f"{prefix}mean_{mode}"] = figures["mean_abs_lsb"]
+        columns[f"{prefix}max_{mode}"] = figures["max_abs_lsb"]
+    columns["covered_pixels"] = figures["pixels"]
+    return columns
 
 
 def evaluate_point(job) -> dict:
@@ -78,7 +89,7 @@ def evaluate_point(job) -> dict:
     gates = gate_report(cfg, flows=("flat",), jobs=1).total
     row = {"ge": gates.ge, "ff": gates.ff, "ram_bits": gates.ram_bits, "storage_bits_per_texel": storage_bits(cfg),
            "light_slots": cfg.n_lights, **bound_figures(cfg)}
-    errors = {"float": [], "ideal": []}
+    compared = {"float": [], "ideal": []}
     cycles = fragments = 0
     # An engine without a unit is measured against the scene as asked for, with both.
     full = cfg.replace(diffuse_unit=True, specular_unit=True)
@@ -87,16 +98,15 @@ def evaluate_point(job) -> dict:
         frame = build_frame(prepare_scene(scene, cfg), size=size)
         reference = frame if full == cfg else build_frame(prepare_scene(scene, full), size=size)
         fixed = render_frame(frame, "fixed", skip=True)
-        for mode in errors:
-            e = covered_errors(fixed, render_frame(reference, mode))
-            errors[mode].append(e)
-            row[f"{name}_max_{mode}"] = float(e.max()) if e.size else 0.0
+        for mode in compared:
+            m = compare_images(fixed.image, render_frame(reference, mode).image, fixed.color_max, None,
+                               fixed.covered())
+            compared[mode].append(m)
+            row[f"{name}_max_{mode}"] = m["covered"]["max_abs_lsb"]
         cycles += light_cycles(fixed.stream)
         fragments += fixed.stats["fragments"]
-    for mode, parts in errors.items():
-        e = np.concatenate(parts)
-        row[f"covered_mean_{mode}"] = float(e.mean()) if e.size else 0.0
-        row[f"covered_max_{mode}"] = float(e.max()) if e.size else 0.0
+    for mode, frames in compared.items():
+        row.update(compare_columns(mode, frames))
     row.update(light_cycles=cycles, fragments=fragments, cycles_per_fragment=cycles / max(fragments, 1))
     return row
 

@@ -6,7 +6,9 @@ fragment by fragment; :func:`cosim_scene` renders a scene with the model
 frame with the RTL's colours and compares the two frame buffers pixel by
 pixel. Both return a :class:`CosimReport` with the mismatches (first ones in
 full: pixel, triangle, fragment inputs, expected and got), cycles, times and
-coverage.
+coverage; a scene's report also compares the two frames as every comparison
+does (``gbump.model.metrics``: whole frame, and ``covered`` over the pixels
+some fragment reached).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gbump.model.config import EngineConfig
+from gbump.model.metrics import compare_images, json_ready
 from gbump.model.spec.fragment import fragment_stage_fixed
 from gbump.model.spec.records import FragmentStream
 
@@ -68,6 +71,9 @@ class CosimReport:
         What the model's render skipped (scenes only; ``gbump.model.skip.frame``).
     model_cached : bool
         The model's render came from the cache (``gbump.testbench.simulation.model_stream``).
+    compare : dict or None
+        The RTL's frame against the model's (scenes only): ``compare_images`` figures,
+        whole frame and ``covered``.
     """
 
     engine: str
@@ -80,6 +86,7 @@ class CosimReport:
     images: dict = field(default_factory=dict)
     skip: dict | None = None
     model_cached: bool = False
+    compare: dict | None = None
 
     @property
     def equal(self) -> bool:
@@ -107,6 +114,7 @@ class CosimReport:
             "counters": self.result.counters,
             "coverage": self.coverage,
             **({"skip": self.skip} if self.skip is not None else {}),
+            **({"compare": {"against": "model", **json_ready(self.compare)}} if self.compare is not None else {}),
         }
 
 
@@ -180,7 +188,8 @@ def cosim_scene(scene, cfg: EngineConfig, size, engine, stalls: StallPattern | N
     return CosimReport(engine.name, len(stream.fragments), int(len(xs)), shown, result, coverage,
                        {"render": render_seconds, "engine": result.seconds, "build": result.build_seconds},
                        {"model": render.image, "rtl": rtl_image, "color_max": render.color_max},
-                       render.stats.get("skip"), cached)
+                       render.stats.get("skip"), cached,
+                       compare_images(rtl_image, render.image, render.color_max, render.color_max, render.covered()))
 
 
 def _last_writers(pix):
