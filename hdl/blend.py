@@ -38,7 +38,7 @@ class BlendingUnit(wiring.Component):
        table's read register is this stage's register, beside the address's
        interpolation weight), k saturated to 1.0;
     3. (interpolating power tables) the interpolation between two entries, and
-       modulation by k;
+       modulation by k (0 for a unit the fragment switches off, ``unit_switch``);
     4. multiplication by the light's colour and accumulation, diffuse and
        specular apart; ``first`` restarts the sums;
     5. the sums onto the Gouraud colour (first half of ``combine_fixed``);
@@ -109,8 +109,10 @@ class BlendingUnit(wiring.Component):
         dot = signed(cfg.dot_bits)
         intensity = unsigned(cfg.intensity_bits)
         sums = data.ArrayLayout(unsigned(cfg.accum_bits), 3)
+        # With the unit switch, each unit's off bit travels beside its colour to stage 3.
+        switched = [unit for unit in units if cfg.unit_switch]
         carried = {"valid": 1, "first": 1, "last": 1, "gouraud": rgb, "texel": rgb,
-                   **{f"{unit}_color": rgb for unit in units}}
+                   **{f"{unit}_color": rgb for unit in units}, **{f"{unit}_off": 1 for unit in switched}}
 
         registers = []  # every register stage an op passes, in order; `color` is the last
 
@@ -158,8 +160,14 @@ class BlendingUnit(wiring.Component):
                 return stages.specular_intensity(cfg, self.power_data, self.power_next, s2.specular_weight)
             return stages.specular_intensity(cfg, self.power_data)
 
-        s3 = register("modulated", {**carried, **{f"{unit}_modulated": intensity for unit in units}}, {
-            **carry(s2), **{f"{unit}_modulated": stages.modulate_k(cfg, intensity_of(unit), s2.k) for unit in units},
+        def modulated(unit):
+            value = stages.modulate_k(cfg, intensity_of(unit), s2.k)
+            return stages.switch_off(value, s2[f"{unit}_off"]) if unit in switched else value
+
+        # The off bits end at stage 3's multiplexers; the rest travels on.
+        onward = {key: shape for key, shape in carried.items() if not key.endswith("_off")}
+        s3 = register("modulated", {**onward, **{f"{unit}_modulated": intensity for unit in units}}, {
+            **{key: s2[key] for key in onward}, **{f"{unit}_modulated": modulated(unit) for unit in units},
         })
 
         # Stage 4 holds the running sums; its `valid` marks them final (the fragment's last light added).

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from amaranth.hdl import Module, Mux, Signal
+from amaranth.hdl import Cat, Module, Mux, Signal
 from amaranth.lib import stream, wiring
 from amaranth.lib.wiring import In, Out
 
 from gbump.hdl.layouts import normal_fragment_layout, op_layout, state_layout
 from gbump.model.config import require_config
+from gbump.model.spec.record_fields import VECTOR_OF
 
 __all__ = ["LightLoop"]
 
@@ -20,8 +21,9 @@ class LightLoop(wiring.Component):
     light cycle leaves (so no cycle is lost between triangles). The fragment
     then issues one op per enabled light slot, lowest slot first; disabled
     slots cost nothing, and a fragment without an enabled light (or skipped
-    as unperturbed) issues one op with ``k = 0``. An interpolated vector
-    leaves as the slot's three vertex vectors beside the fragment's weights.
+    as unperturbed, or switching every unit off) issues one op with ``k = 0``.
+    An interpolated vector leaves as the slot's three vertex vectors beside
+    the fragment's weights.
 
     Parameters
     ----------
@@ -102,6 +104,10 @@ class LightLoop(wiring.Component):
             n_in = frag.p.normal
             unperturbed = ~n_in[0].any() & ~n_in[1].any() & (n_in[2] == cfg.normal_one - 1)
             enable = Mux(unperturbed, 0, enable)
+        if cfg.unit_switch:
+            # Every unit switched off: no light can add anything, so the fragment takes one cycle.
+            every_off = Cat(*(frag.p[f"{unit}_off"] for unit in VECTOR_OF if getattr(cfg, f"{unit}_unit"))).all()
+            enable = Mux(every_off, 0, enable)
 
         with m.If(frag.valid & frag.ready):
             m.d.sync += [

@@ -16,8 +16,8 @@ from gbump.model.config import EngineConfig
 
 __all__ = [
     "round_shift", "mul_unorm", "at_most", "positive_part", "raw_dot", "dot_value", "diffuse_intensity",
-    "power_address", "log_position", "specular_intensity", "interpolate_power", "saturate_k", "modulate_k", "sum_onto",
-    "lit_colour", "final_colour", "interpolate_vector",
+    "power_address", "log_position", "specular_intensity", "interpolate_power", "saturate_k", "modulate_k",
+    "switch_off", "sum_onto", "lit_colour", "final_colour", "interpolate_vector",
 ]
 
 
@@ -159,6 +159,12 @@ def modulate_k(cfg: EngineConfig, intensity, k_saturated) -> Value:
     """``round(I · k)`` in U1.f, for k already saturated (at most 1.0: the result fits U1.f)."""
     product = Value.cast(intensity) * k_saturated
     return round_shift(product, cfg.k_bits - 1)[:cfg.intensity_bits]
+
+
+def switch_off(intensity, off) -> Value:
+    """The unit's modulated intensity, 0 where the fragment switches the unit off: one AND per bit."""
+    intensity = Value.cast(intensity)
+    return Mux(off, 0, intensity)[:len(intensity)]
 
 
 def sum_onto(cfg: EngineConfig, colour, sums) -> Value:

@@ -56,6 +56,7 @@ _DEFAULTS = {
     "specular_unit": True,
     "pipeline_order": "diffuse-texture-specular",
     "skip_unperturbed": False,
+    "unit_switch": False,
     "half_vector": "constant",
     "light_vector": "constant",
     "interp_frac_bits": 16,
@@ -92,6 +93,7 @@ class EngineConfig:
     specular_unit: bool = _bool("elaborate the specular blending unit and power table")
     pipeline_order: str = _choice(PIPELINE_ORDERS, "the paper's split order, or the classic texture-modulates-all order")
     skip_unperturbed: bool = _bool("leave fragments with the unperturbed normal (0,0,1) unblended (section 5.4.2)")
+    unit_switch: bool = _bool("per-fragment switch-off of each blending unit, two bits of the colour fragment (4.2)")
     half_vector: str = _choice(VECTOR_MODES, "H per triangle (the paper) or interpolated per fragment (future work)")
     light_vector: str = _choice(VECTOR_MODES, "L per triangle (the paper) or interpolated per fragment (future work)")
     interp_frac_bits: int = _int(8, 24, "fraction bits of the interpolation weights for interpolated vectors")

@@ -155,6 +155,9 @@ def code_stream(cfg: EngineConfig, seed: int, triangles: int, per_triangle, *, e
     power = rng.integers(0, 1 << cfg.power_data_bits, (tables, cfg.power_entries))
     palette = signed(cfg.normal_bits, (palettes, cfg.palette_entries, 3))
     palette[:, 0] = (0, 0, cfg.normal_one - 1)
+    for name in ("diffuse_off", "specular_off"):
+        if name in frag.dtype.names:   # drawn last: the other fields stay as without the switch
+            frag[name] = rng.random(total) < 0.3
     return FragmentStream(cfg, tri, frag, power, palette if palettes > 1 else palette[0])
 
 

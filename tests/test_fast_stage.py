@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gbump.model.config import EngineConfig
-from gbump.model.spec.fast_stage import FAST_PATHS, fast_path_work, fragment_stage_fast, unperturbed_fragments
+from gbump.model.spec.fast_stage import FAST_PATHS, fast_path_work, fragment_stage_fast, unlit_fragments
 from gbump.model.spec.fragment import fragment_stage_fixed
 from gbump.testbench.simulation.stress import stress_stream
 from hdl_testing import code_stream
@@ -19,6 +19,7 @@ CONFIGS = [
     EngineConfig(n_lights=2, specular_unit=False, normal_source="direct"),
     EngineConfig(n_lights=3, diffuse_unit=False, k_bits=4),
     EngineConfig(half_vector="interpolated", light_vector="interpolated", normal_source="direct"),
+    EngineConfig(unit_switch=True, skip_unperturbed=True, n_lights=3),
 ]
 SUBSETS = [paths for r in range(len(FAST_PATHS) + 1) for paths in itertools.combinations(FAST_PATHS, r)]
 
@@ -61,7 +62,7 @@ def test_the_work_left_out_is_counted_per_fragment(cfg):
     work = fast_path_work(stream)
     t = stream.fragments["triangle"]
     tri = stream.triangles
-    blends = ~unperturbed_fragments(stream)
+    blends = ~unlit_fragments(stream)
     units = [n for n, on in (("diffuse_color", cfg.diffuse_unit), ("specular_color", cfg.specular_unit)) if on]
     evaluated = unit_k = black = 0
     for j in range(len(t)):   # one fragment at a time: the plain reading of each shortcut

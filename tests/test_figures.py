@@ -28,7 +28,7 @@ def test_gallery_files(gallery):
     out, stdout, panels = gallery
     assert stdout.strip().endswith(f"gallery: {out / 'index.html'}")
     html = (out / "index.html").read_text()
-    assert {f.number for f in FIGURES} == set(range(2, 10))
+    assert {f.number for f in FIGURES} == set(range(2, 11))
     for figure in FIGURES:
         assert f'id="figure{figure.number}"' in html
         for panel in figure.panels:
@@ -71,11 +71,18 @@ def test_figure_5_filtered_bump_vectors(gallery):
     assert panels["5a"]["mean_abs_lsb"] < 0.8 * panels["5a-nearest"]["mean_abs_lsb"]
 
 
+def test_figure_10_the_switch_off_removes_the_light_past_the_terminator_and_saves_cycles(gallery):
+    panels = gallery[2]
+    artifact, switched = panels["10a"], panels["10b"]
+    assert switched["mean_abs_lsb"] < 0.3 * artifact["mean_abs_lsb"]
+    assert switched["light_cycles"] < 0.8 * artifact["light_cycles"]
+
+
 def test_unknown_figure():
     with pytest.raises(GbumpError, match="no figure 1"):
         select_figures([1, 2])
-    p = subprocess.run([sys.executable, "-m", "gbump", "figures", "--only", "10"], capture_output=True, text=True)
-    assert p.returncode == 2 and p.stderr.count("\n") == 1 and "no figure 10" in p.stderr
+    p = subprocess.run([sys.executable, "-m", "gbump", "figures", "--only", "11"], capture_output=True, text=True)
+    assert p.returncode == 2 and p.stderr.count("\n") == 1 and "no figure 11" in p.stderr
 
 
 def test_only_some_figures(tmp_path):

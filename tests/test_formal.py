@@ -34,7 +34,7 @@ def test_blending_unit_saturates_keeps_stream_rules_and_counts(tmp_path, cfg):
 
 
 def test_light_loop_sequences_every_enabled_light_once_in_order(tmp_path):
-    cfg = SMALL.replace(specular_unit=False, skip_unperturbed=True)
+    cfg = SMALL.replace(specular_unit=False, skip_unperturbed=True, unit_switch=True)
     result = prove(LightLoopProperties(cfg), "light_loop", tmp_path, depth=LOOP_DEPTH)
     assert result.passed, result.message()
 

@@ -150,6 +150,16 @@ def test_modulate_k(cfg):
     assert np.array_equal(got["out"], model.modulate_k(cfg, intensity, k))
 
 
+def test_switch_off(cfg):
+    rng = np.random.default_rng(5)
+    top = (1 << cfg.intensity_bits) - 1
+    intensity = np.concatenate([[0, 0, top, top, cfg.intensity_one], rng.integers(0, top + 1, 400)])
+    off = np.concatenate([[0, 1, 0, 1, 1], rng.integers(0, 2, 400)])
+    got = comb_eval(lambda x: {"out": stages.switch_off(x["i"], x["off"])},
+                    {"i": unsigned(cfg.intensity_bits), "off": unsigned(1)}, {"i": intensity, "off": off})
+    assert np.array_equal(got["out"], model.switch_off(intensity, off == 1))
+
+
 @pytest.mark.parametrize("units", ["both", "diffuse", "specular"])
 @pytest.mark.parametrize("order", ["diffuse-texture-specular", "texture-blend"])
 def test_combine(cfg, units, order):

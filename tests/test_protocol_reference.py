@@ -33,6 +33,9 @@ MODES = {
                                                  skip_unperturbed=True),
     "palette-specular-only-classic": SMALL.replace(diffuse_unit=False, pipeline_order="texture-blend",
                                                    skip_unperturbed=True, n_lights=3),
+    "palette-unit-switch": SMALL.replace(unit_switch=True),
+    "direct-unit-switch-interpolated-light": SMALL.replace(unit_switch=True, normal_source="direct",
+                                                           light_vector="interpolated", n_lights=2),
 }
 
 

@@ -1,4 +1,5 @@
-"""The paper's Figures 2 to 9, rendered by the fixed-point engine beside their ``ideal`` references.
+"""The paper's Figures 2 to 9, rendered by the fixed-point engine beside their ``ideal`` references,
+and Figure 10, the per-fragment switch-off of section 4.2 (which the paper describes without a figure).
 
 A figure is one or more :class:`Panel`: a scene (a built-in one, perhaps
 changed), the engine configuration that draws it, and the reference it is
@@ -34,6 +35,7 @@ from gbump.model.errors import GbumpError
 from gbump.model.metrics import compare_images, error_image
 from gbump.model.pipeline.prepare import prepare_scene
 from gbump.model.pipeline.render import RenderResult, build_frame, render_frame
+from gbump.model.skip.frame import light_cycles
 from gbump.model.scene.description import BUILTIN_SCENES, BumpSpec, Scene, load_scene, parse_scene
 
 __all__ = ["Panel", "Figure", "FIGURES", "PanelResult", "render_panel", "select_figures", "claims", "FLAT_MIN_FRAGMENTS",
@@ -112,6 +114,14 @@ def bump_lights_in_gouraud(scene: Scene) -> Scene:
     return dataclasses.replace(scene, lights=scene.lights + twins)
 
 
+def units_on(scene: Scene) -> Scene:
+    """Every material's blending units on everywhere (Figure 10 without the switch-off)."""
+    objects = tuple(dataclasses.replace(obj, material=dataclasses.replace(obj.material, diffuse_blend="on",
+                                                                          specular_blend="on"))
+                    for obj in scene.objects)
+    return dataclasses.replace(scene, objects=objects)
+
+
 def small_cylinder_map(scene: Scene) -> Scene:
     """Figure 5B: the smooth cylinder from a map of 16 x 1 texels, repeated once per facet."""
     return _with_bump(scene, size=(16, 1))
@@ -157,6 +167,15 @@ FIGURES = (
             Panel("8-flat", "B: flat map, against the same reference", "cylinder-smooth", variant=flat_map))),
     Figure(9, "Teapot with a \"mexican hat\" bump map", "the bump on every patch",
            (Panel("9", "teapot", "teapot-mexican-hat"),)),
+    Figure(10, "Section 4.2: both blending units switched off per fragment (no figure in the paper)",
+           "A: two bump lights from behind light the caps on the side the sphere itself shadows (B·L and B·H "
+           "of a tilted cap normal are positive past the terminator; specular is never gated by B·L > 0); "
+           "B: the colour fragment switches both units off where the surface faces away from both lights, "
+           "which leaves the Gouraud colour there and costs those fragments one light cycle instead of two",
+           (Panel("10a", "A: units on everywhere, against the switched-off reference", "backlit-bumps",
+                  {"unit_switch": True}, variant=units_on),
+            Panel("10b", "B: units off where the surface faces away from every bump light", "backlit-bumps",
+                  {"unit_switch": True}))),
 )
 
 
@@ -206,7 +225,8 @@ def claims(engine: RenderResult, reference: RenderResult) -> dict:
     scale = 255 / engine.color_max
     black = np.all(frags["texel"] == 0, axis=1)
     out = {"black_texel_fragments": int(np.count_nonzero(black)),
-           "black_texel_lsb": float(engine.colors[black].mean() * scale) if black.any() else 0.0}
+           "black_texel_lsb": float(engine.colors[black].mean() * scale) if black.any() else 0.0,
+           "light_cycles": light_cycles(engine.stream)}
     x, y = (np.asarray(v, dtype=np.int64) for v in engine.xy)
     width, height = engine.size
     pix = y * width + x

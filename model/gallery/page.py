@@ -48,6 +48,7 @@ def _metric_rows(m: dict) -> list:
         ("PSNR / mean error, whole frame", f"{_number(m['psnr_db'])} dB / {_number(m['mean_abs_lsb'], 3)} LSB"),
         ("differing pixels", f"{m['differing_pixels']} of {m['pixels']}"),
         ("flat-shaded triangles", f"{100 * m['flat_triangles']:.1f} % of those the reference shades"),
+        ("light-loop cycles", f"{m['light_cycles']:,}"),
     ]
     if m["black_texel_fragments"]:
         rows.append(("mean colour on black texels", f"{_number(m['black_texel_lsb'])} LSB "

@@ -16,7 +16,9 @@ engine (one rasterization), but per pixel:
   per-pixel view vector, blended with the paper's equation and pipeline
   order (``fd = max(N'·L, 0)``, ``fs = max(N'·H, 0)^s``);
 - the other lights by OpenGL's equation per pixel, with the interpolated
-  (unperturbed) normal: they do not react to the bump map, as in the engine.
+  (unperturbed) normal: they do not react to the bump map, as in the engine;
+- a blending unit that the scene switches off for a fragment
+  (``model/pipeline/unit_switch.py``) adds nothing to it, as in the engine.
 
 What remains different from the engine is exactly the engine's
 simplifications: Gouraud instead of Phong, constant L and H and a flat frame
@@ -27,6 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from gbump.model.pipeline.unit_switch import fragment_switches
 from gbump.model.spec.fragment import combine_float
 from gbump.model.scene.lighting import opengl_lighting
 
@@ -65,6 +68,7 @@ def ideal_colors(frame) -> np.ndarray:
     ambient = np.asarray(scene.ambient) + sum(np.asarray(light.ambient) for light in scene.bump_lights)
     out = np.zeros((len(points), 3))
     obj_of = geo.triangle_object[frame.source]
+    switches = fragment_switches(frame)
     for k, obj in enumerate(geo.objects):
         sel = np.flatnonzero(obj_of == k)
         if not len(sel):
@@ -90,6 +94,9 @@ def ideal_colors(frame) -> np.ndarray:
                 h = _unit(l_vec + views[sel])
                 fs = np.power(np.clip(np.einsum("ij,ij->i", perturbed, h), 0.0, 1.0), m.shininess)
                 acc_s += (fs * light.k)[:, None] * lc * np.asarray(m.specular)
+        for name, acc in (("diffuse_off", acc_d), ("specular_off", acc_s)):
+            if name in switches:
+                acc[switches[name][sel]] = 0.0
         texture = prepared.textures[k]
         texels = texture.sample(frame.uv[sel]) if texture is not None else np.ones((len(sel), 3))
         out[sel] = combine_float(cfg, gouraud, texels, acc_d, acc_s)

@@ -21,6 +21,7 @@ from gbump.model.scene.bumpmap import BumpMap, Map2D, make_bump_map, make_textur
 from gbump.model.config import EngineConfig
 from gbump.model.errors import SceneError
 from gbump.model.pipeline.geometry import SceneGeometry, bump_frames, vertex_tangents
+from gbump.model.pipeline.unit_switch import check_switches, vertex_switches
 from gbump.model.scene.mesh import Mesh, cylinder, rectangle, sphere, teapot, torus
 from gbump.model.scene.obj import read_obj
 from gbump.model.spec import palette as palette_module
@@ -42,7 +43,8 @@ class PreparedScene:
     T, B, N, zero_area, degenerate_uv), ``tangents`` (per-vertex u and v directions),
     ``bump_maps`` and ``textures`` (per object); in palette mode ``palettes`` (one
     per distinct bump map), ``palette_of`` (each object's palette) and
-    ``palette_indices`` (each object's map as flat palette indices)."""
+    ``palette_indices`` (each object's map as flat palette indices); ``unit_off``, per
+    blending unit, which vertices switch it off (``model/pipeline/unit_switch.py``)."""
 
     scene: Scene
     cfg: EngineConfig
@@ -54,6 +56,7 @@ class PreparedScene:
     palettes: list[Palette] | None
     palette_of: list[int] | None
     palette_indices: list[np.ndarray] | None
+    unit_off: dict | None = None
 
 
 def object_mesh(obj, scene: Scene) -> Mesh:
@@ -74,6 +77,7 @@ def object_mesh(obj, scene: Scene) -> Mesh:
 
 
 def _check(scene: Scene, cfg: EngineConfig):
+    check_switches(scene, cfg)
     bump = scene.bump_lights
     if len(bump) > cfg.n_lights:
         raise SceneError(f"{scene.source}: key 'light': {len(bump)} bump lights (distant, bump = true), "
@@ -110,7 +114,8 @@ def prepare_scene(scene: Scene, cfg: EngineConfig) -> PreparedScene:
         palettes = [_palette(cfg, key, maps[keys.index(key)]) for key in distinct]
         palette_of = [distinct.index(key) for key in keys]
         indices = [palettes[p].indices.reshape(-1) for p in palette_of]
-    return PreparedScene(scene, cfg, geo, frames, tangents, maps, textures, palettes, palette_of, indices)
+    unit_off = vertex_switches(scene, geo) if cfg.unit_switch else None
+    return PreparedScene(scene, cfg, geo, frames, tangents, maps, textures, palettes, palette_of, indices, unit_off)
 
 
 def _map_key(cfg, bump: BumpMap) -> str:

@@ -12,10 +12,11 @@ import numpy as np
 
 from gbump.model.pipeline.color_dda import dda_colors, dda_setup
 from gbump.model.pipeline.geometry import float_bump_states
+from gbump.model.pipeline.unit_switch import fragment_switches
 from gbump.model.spec.fixedpoint import signed_code, unorm_code
 from gbump.model.spec.quantize import bary_code, quantize_triangles
 from gbump.model.spec.record_fields import interpolates
-from gbump.model.spec.records import float_fragment_dtype, fragment_dtype
+from gbump.model.spec.records import fill, float_fragment_dtype, fragment_dtype
 
 __all__ = ["run_starts", "drawn_sources", "triangle_numbers", "float_triangles", "fixed_triangles",
            "fragment_parts", "fixed_fragments", "float_fragments"]
@@ -116,7 +117,7 @@ def fixed_fragments(frame, triangle_index, normals, indices, texels, dda=None) -
         frag["index"] = indices
     else:
         frag["normal"] = signed_code(normals, cfg.normal_bits)
-    return frag
+    return fill("fragment", frag, **fragment_switches(frame))
 
 
 def float_fragments(frame, triangle_index, normals, texels) -> np.ndarray:
@@ -130,4 +131,4 @@ def float_fragments(frame, triangle_index, normals, texels) -> np.ndarray:
     frag["normal"] = normals
     if interpolates(cfg):
         frag["bary"] = frame.weights()
-    return frag
+    return fill("fragment", frag, **fragment_switches(frame))

@@ -23,10 +23,13 @@ from gbump.model.scene.toml_reader import Table, too_short
 
 __all__ = [
     "Camera", "DistantLight", "PointLight", "SpotLight", "Material", "BumpSpec", "MeshSpec",
-    "SceneObject", "Scene", "load_scene", "parse_scene", "BUILTIN_SCENES", "MESH_KINDS",
+    "SceneObject", "Scene", "load_scene", "parse_scene", "BUILTIN_SCENES", "MESH_KINDS", "UNIT_SETTINGS",
 ]
 
 MESH_KINDS = ("sphere", "torus", "cylinder", "rectangle", "teapot", "obj")
+# A material's setting of each blending unit (section 4.2; the engine's ``unit_switch`` carries it):
+# on everywhere, off everywhere, or on only where the surface faces a bump light.
+UNIT_SETTINGS = ("on", "off", "facing")
 
 
 @dataclass(frozen=True)
@@ -89,6 +92,13 @@ class Material:
     texture_repeat: tuple = (1.0, 1.0)
     texture_filter: str = "nearest"
     checks: int = 4
+    diffuse_blend: str = "on"         # UNIT_SETTINGS: where the diffuse blending unit adds to the fragment
+    specular_blend: str = "on"
+
+    @property
+    def switched(self) -> bool:
+        """The material turns a blending unit off somewhere (needs an engine with ``unit_switch``)."""
+        return (self.diffuse_blend, self.specular_blend) != ("on", "on")
 
     @property
     def ambient_color(self):
@@ -287,8 +297,11 @@ def _material(t: Table) -> Material:
         raise t.error("texture_repeat", f"must be two numbers greater than 0, not {list(repeat)}")
     tex_filter = t.choice("texture_filter", FILTERS, "nearest")
     checks = t.integer("checks", 4, 1, 1024)
+    diffuse_blend = t.choice("diffuse_blend", UNIT_SETTINGS, "on")
+    specular_blend = t.choice("specular_blend", UNIT_SETTINGS, "on")
     t.done()
-    return Material(diffuse, specular, shininess, ambient, emission, texture, repeat, tex_filter, checks)
+    return Material(diffuse, specular, shininess, ambient, emission, texture, repeat, tex_filter, checks,
+                    diffuse_blend, specular_blend)
 
 
 _PATTERN_KEYS = {

@@ -204,7 +204,8 @@ def _candidates(cfg, triangles, objects, maps) -> np.ndarray:
 
 def light_cycles(stream: FragmentStream, counts=None) -> int:
     """The light loop's cycles for the stream: one per enabled light of each fragment that
-    blends, one for a fragment with none or one that ``skip_unperturbed`` passes.
+    blends, one for a fragment with none or one that it passes unlit (``skip_unperturbed``,
+    or every unit switched off).
     ``counts`` is ``fragments_per_triangle(stream)``, if at hand."""
     blending, passed = counts if counts is not None else fragments_per_triangle(stream)
     lights = np.bitwise_count(stream.triangles["enable"]).astype(np.int64)
@@ -262,11 +263,13 @@ def frame_skip_report(frame, reference: FragmentStream, culled: FragmentStream |
                           "light_cycles_before": before, "light_cycles": after,
                           "light_cycles_saved": before - after},
     }
-    if cfg.skip_unperturbed:
-        # The light loop passes these in one cycle instead of one per enabled light.
+    if cfg.skip_unperturbed or cfg.unit_switch:
+        # The light loop passes these in one cycle instead of one per enabled light: the unperturbed
+        # ones (skip_unperturbed) and, with unit_switch, those that switch every unit off.
         lights = np.bitwise_count(reference.triangles["enable"]).astype(np.int64)
-        report["unperturbed"] = {"fragments": int(counts[1].sum()),
-                                 "light_cycles_saved": int((counts[1] * (np.maximum(lights, 1) - 1)).sum())}
+        report["passed_unlit" if cfg.unit_switch else "unperturbed"] = {
+            "fragments": int(counts[1].sum()),
+            "light_cycles_saved": int((counts[1] * (np.maximum(lights, 1) - 1)).sum())}
     if culled is not None:
         report["model_fast_paths"] = fast_path_work(stream, counts if shaded is None else shaded)
     return report

@@ -2,7 +2,8 @@
 
 ``scene_config(cfg, stream)`` drops what a stream never uses: light slots
 beyond the most a triangle enables, a blending unit whose every term is zero,
-palette entries beyond the highest index. ``repack_stream`` rewrites the
+palette entries beyond the highest index, the unit switch when no fragment
+switches a kept unit off. ``repack_stream`` rewrites the
 stream for that configuration (enabled lights moved to the lowest slots: the
 accumulators sum exact integers, so the order of lights cannot change a bit).
 ``gbump verilog --for-scene`` generates the RTL of the reduced configuration.
@@ -37,7 +38,11 @@ def scene_config(cfg: EngineConfig, stream: FragmentStream) -> EngineConfig:
     if not (diffuse or specular):
         diffuse = cfg.diffuse_unit  # an engine needs one unit; it will only ever add zero
         specular = not diffuse
-    changes = dict(n_lights=lights, diffuse_unit=diffuse, specular_unit=specular)
+    frags = stream.fragments
+    switching = any(keep and f"{unit}_off" in frags.dtype.names and bool(frags[f"{unit}_off"].any())
+                    for unit, keep in (("diffuse", diffuse), ("specular", specular)))
+    changes = dict(n_lights=lights, diffuse_unit=diffuse, specular_unit=specular,
+                   unit_switch=cfg.unit_switch and switching)
     if cfg.normal_source == "palette" and len(stream.fragments):
         top = int(stream.fragments["index"].max())
         changes["palette_index_bits"] = max(top.bit_length(), 1)

@@ -20,6 +20,10 @@ is known:
     term is 0. The dot product still runs when event counts are wanted, as the
     clamp counts need it.
 
+Whatever the shortcuts, a unit's term is left out on the fragments whose
+colour fragment switches the unit off (``unit_switch``): there it is 0 by
+the specification, which counts no event of that unit either.
+
 ``fast_path_work(stream)`` counts the fragment-light operations each of
 these saves against the specification.
 """
@@ -32,11 +36,11 @@ import numpy as np
 
 from gbump.model.config import EngineConfig
 from gbump.model.spec.fragment import (StageInputs, diffuse_intensity, enabled_slots, fetch_normals, modulate_k,
-                                       power_address, run_fixed_stage, slot_vector, specular_intensity,
-                                       unperturbed_mask)
+                                       passes_unlit, power_address, run_fixed_stage, slot_vector,
+                                       specular_intensity)
 from gbump.model.spec.records import FragmentStream
 
-__all__ = ["FAST_PATHS", "fragment_stage_fast", "fast_path_work", "unperturbed_fragments", "fragments_per_triangle"]
+__all__ = ["FAST_PATHS", "fragment_stage_fast", "fast_path_work", "unlit_fragments", "fragments_per_triangle"]
 
 FAST_PATHS = ("enabled_only", "unit_k", "black_colour")
 
@@ -81,6 +85,7 @@ class _Slot:
         self.k = inputs.tri["k"][i].take(self.t)
         self.counted = on if self.mask is not None else np.ones(len(self.t), bool)
         self.cfg, self.tri, self.i = inputs.cfg, inputs.tri, i
+        self.off = {unit: None if off is None or not off.any() else off[pick] for unit, off in inputs.off.items()}
 
     def dot(self, name):
         v, b = slot_vector(self.cfg, self.tri, name, self.i, self.t, self.bary), self.normals
@@ -90,12 +95,23 @@ class _Slot:
         out += np.multiply(b[2], v[2], out=part)
         return out
 
-    def live(self, name):
-        """Indices (into the slot's fragments) whose colour is not black, or None for all of them."""
-        per_triangle = np.any(self.tri[name][self.i] != 0, axis=0)
-        if not len(self.t) or per_triangle[self.t[0]:self.t[-1] + 1].all():
+    def counted_by(self, unit):
+        """The slot's fragments whose events ``unit`` counts: not those that switch it off."""
+        off = self.off[unit]
+        return self.counted if off is None else self.counted & ~off
+
+    def live(self, unit, black):
+        """Indices (into the slot's fragments) whose ``unit`` term can be nonzero, or None for all
+        of them: not switched off and (``black``, the shortcut) of a colour that is not black."""
+        name, off = f"{unit}_color", self.off[unit]
+        if not black and off is None:
+            return None
+        per_triangle = np.any(self.tri[name][self.i] != 0, axis=0) if black else None
+        if off is None and (not len(self.t) or per_triangle[self.t[0]:self.t[-1] + 1].all()):
             return None  # fragments are ordered by triangle: no black one in the chunk's range
-        live = per_triangle.take(self.t)
+        live = per_triangle.take(self.t) if black else np.ones(len(self.t), bool)
+        if off is not None:
+            live &= ~off
         if self.mask is not None:
             live &= self.mask
             if np.array_equal(live, self.mask):
@@ -154,14 +170,14 @@ def _fast_slot(paths, inputs: StageInputs, i, acc_d, acc_s, stats, probe):
     unit_k = "unit_k" in paths
     black = "black_colour" in paths
     if cfg.diffuse_unit:
-        live = slot.live("diffuse_color") if black else None
+        live = slot.live("diffuse", black)
         if _wanted(live, stats):
-            fd = diffuse_intensity(cfg, slot.dot("light"), slot.counted, stats)
+            fd = diffuse_intensity(cfg, slot.dot("light"), slot.counted_by("diffuse"), stats)
             slot.add_term(acc_d, fd if live is None else fd[live], "diffuse_color", live, unit_k)
     if cfg.specular_unit:
-        live = slot.live("specular_color") if black else None
+        live = slot.live("specular", black)
         if _wanted(live, stats):
-            addr = power_address(cfg, slot.dot("half"), slot.counted, stats)
+            addr = power_address(cfg, slot.dot("half"), slot.counted_by("specular"), stats)
             # One table: a plain 1-D gather instead of a 2-D one.
             table_of = slot.tri["power_table"].take(slot.t) if len(tables) > 1 else 0
             if live is not None:
@@ -172,20 +188,24 @@ def _fast_slot(paths, inputs: StageInputs, i, acc_d, acc_s, stats, probe):
 
 # --- what the shortcuts save ------------------------------------------------------------------
 
-def unperturbed_fragments(stream: FragmentStream) -> np.ndarray:
-    """(N,) the fragments ``skip_unperturbed`` passes unlit (none without it)."""
+def unlit_fragments(stream: FragmentStream) -> np.ndarray:
+    """(N,) the fragments the light loop passes unlit: unperturbed ones under ``skip_unperturbed``,
+    and those that switch every unit off (:func:`passes_unlit`); none without either option."""
     cfg, frags = stream.cfg, stream.fragments
-    if not cfg.skip_unperturbed:
+    if not (cfg.skip_unperturbed or cfg.unit_switch):
         return np.zeros(len(frags), bool)
-    palette_of = stream.triangles["palette"][frags["triangle"]] if cfg.normal_source == "palette" else None
-    return unperturbed_mask(cfg, fetch_normals(cfg, frags, stream.palette, palette_of))
+    normals = None
+    if cfg.skip_unperturbed:
+        palette_of = stream.triangles["palette"][frags["triangle"]] if cfg.normal_source == "palette" else None
+        normals = fetch_normals(cfg, frags, stream.palette, palette_of)
+    return passes_unlit(cfg, frags, normals)
 
 
 def fragments_per_triangle(stream: FragmentStream, skipped=None):
-    """(T,) fragments of each triangle that blend, and (T,) those ``skip_unperturbed`` passes unlit."""
+    """(T,) fragments of each triangle that blend, and (T,) those the light loop passes unlit."""
     t = np.ascontiguousarray(stream.fragments["triangle"])
     if skipped is None:
-        skipped = unperturbed_fragments(stream)
+        skipped = unlit_fragments(stream)
     total = np.bincount(t, minlength=len(stream.triangles))
     if not skipped.any():
         return total, np.zeros_like(total)

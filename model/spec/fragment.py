@@ -26,8 +26,10 @@ from gbump.model.spec.records import FloatFragmentStream, FragmentStream, check_
 __all__ = [
     "fragment_stage_fixed", "fragment_stage_float", "fetch_normals", "raw_dot",
     "diffuse_intensity", "power_address", "log_position", "specular_intensity", "interpolate_power", "modulate_k",
-    "combine_fixed", "unperturbed_mask", "dot_value", "enabled_slots", "light_enables", "interpolate_vector",
+    "combine_fixed", "unperturbed_mask", "switched_off", "every_unit_off", "passes_unlit", "switch_off", "UNITS",
+    "dot_value", "enabled_slots", "light_enables", "interpolate_vector",
     "slot_vector", "per_light_fields", "StageInputs", "stage_inputs", "StageProbe", "run_fixed_stage", "STAT_NAMES",
+    "SWITCH_STAT_NAMES",
 ]
 
 # Counters of the events the fixed stage can report (coverage for the testbenches).
@@ -36,8 +38,12 @@ STAT_NAMES = (
     "specular_clamp_zero", "power_addr_clamp", "k_saturate", "diffuse_saturate",
     "final_saturate",
 )
+# With ``unit_switch``, also: fragments that switch the diffuse, the specular, every unit off.
+SWITCH_STAT_NAMES = ("diffuse_switched_off", "specular_switched_off", "units_switched_off")
 
 _CHUNK = 1 << 18  # fragments per pass: keeps the temporaries cache-sized
+
+UNITS = ("diffuse", "specular")
 
 
 # --- stages, fixed point --------------------------------------------------------------------
@@ -61,6 +67,38 @@ def unperturbed_mask(cfg: EngineConfig, normals):
     """Fragments whose normal is the unperturbed (0, 0, 1) code."""
     top = cfg.normal_one - 1
     return (normals[:, 0] == 0) & (normals[:, 1] == 0) & (normals[:, 2] == top)
+
+
+def switched_off(cfg: EngineConfig, fragments, unit: str):
+    """(N,) the fragments whose colour fragment turns ``unit`` off (none without ``unit_switch``)."""
+    name = f"{unit}_off"
+    if name not in fragments.dtype.names:
+        return np.zeros(len(fragments), bool)
+    return fragments[name] != 0
+
+
+def every_unit_off(cfg: EngineConfig, fragments):
+    """(N,) the fragments that switch off every unit the engine has (none without ``unit_switch``)."""
+    every = np.full(len(fragments), cfg.unit_switch)
+    for unit in UNITS:
+        if getattr(cfg, f"{unit}_unit"):
+            every &= switched_off(cfg, fragments, unit)
+    return every
+
+
+def passes_unlit(cfg: EngineConfig, fragments, normals):
+    """(N,) the fragments the light loop passes in one cycle without a light: those
+    ``skip_unperturbed`` leaves unblended (``normals``, the (N, 3) normal codes, needed
+    only with it), and those that switch every unit off."""
+    skip = every_unit_off(cfg, fragments)
+    if cfg.skip_unperturbed:
+        skip |= unperturbed_mask(cfg, normals)
+    return skip
+
+
+def switch_off(intensity, off):
+    """The unit's modulated intensity, 0 where the fragment turns the unit off: its term is 0."""
+    return np.where(off, 0, intensity)
 
 
 def raw_dot(normals, vectors):
@@ -263,9 +301,12 @@ class StageInputs:
     ``tri`` are the per-light triangle fields (:func:`per_light_fields`) and
     ``tables`` the power tables, both once per stream; per fragment of the
     chunk: ``t`` its triangle, ``normals`` (3, N) its bump normal codes,
-    ``skip`` whether ``skip_unperturbed`` passes it unlit, ``enabled`` (N, n)
-    its light slots that blend, ``table_of`` its power table, ``bary`` (3, N)
-    its weights (None without interpolated vectors).
+    ``skip`` whether the light loop passes it unlit (:func:`passes_unlit`),
+    ``unperturbed`` whether ``skip_unperturbed`` is why,
+    ``enabled`` (N, n) its light slots that blend, ``table_of`` its power
+    table, ``bary`` (3, N) its weights (None without interpolated vectors),
+    ``off`` per unit whether its colour fragment turns the unit off (None:
+    never, without ``unit_switch``).
     """
 
     cfg: EngineConfig
@@ -274,9 +315,11 @@ class StageInputs:
     t: np.ndarray
     normals: np.ndarray
     skip: np.ndarray
+    unperturbed: np.ndarray
     enabled: np.ndarray
     table_of: np.ndarray
     bary: np.ndarray | None
+    off: dict
 
 
 def stage_inputs(stream: FragmentStream, tri: dict, tables, frags) -> StageInputs:
@@ -285,10 +328,12 @@ def stage_inputs(stream: FragmentStream, tri: dict, tables, frags) -> StageInput
     t = frags["triangle"].astype(np.intp)
     palette_of = tri["palette"].take(t) if cfg.normal_source == "palette" else None
     normals = fetch_normals(cfg, frags, stream.palette, palette_of)
-    skip = unperturbed_mask(cfg, normals) if cfg.skip_unperturbed else np.zeros(len(frags), bool)
+    unperturbed = unperturbed_mask(cfg, normals) if cfg.skip_unperturbed else np.zeros(len(frags), bool)
+    skip = unperturbed | every_unit_off(cfg, frags) if cfg.unit_switch else unperturbed
     bary = np.ascontiguousarray(frags["bary"].T, dtype=np.int64) if "bary" in frags.dtype.names else None
-    return StageInputs(cfg, tri, tables, t, np.ascontiguousarray(normals.T), skip,
-                       light_enables(cfg, tri["enable"].take(t), skip), tri["power_table"].take(t), bary)
+    off = {unit: switched_off(cfg, frags, unit) if cfg.unit_switch else None for unit in UNITS}
+    return StageInputs(cfg, tri, tables, t, np.ascontiguousarray(normals.T), skip, unperturbed,
+                       light_enables(cfg, tri["enable"].take(t), skip), tri["power_table"].take(t), bary, off)
 
 
 class StageProbe:
@@ -323,7 +368,7 @@ def run_fixed_stage(stream: FragmentStream, evaluate_slot, stats: dict | None = 
     probe = probe or _NO_PROBE
     out = np.empty((len(frags), 3), dtype=np.uint16)
     if stats is not None:
-        for name in STAT_NAMES:
+        for name in STAT_NAMES + (SWITCH_STAT_NAMES if cfg.unit_switch else ()):
             stats.setdefault(name, 0)
         stats.setdefault("lights_enabled", [0] * (cfg.n_lights + 1))
         stats.setdefault("slots_enabled", [0] * cfg.n_lights)
@@ -341,7 +386,12 @@ def run_fixed_stage(stream: FragmentStream, evaluate_slot, stats: dict | None = 
         probe.see("acc_s", acc_s)
         if stats is not None:
             stats["fragments"] += len(part)
-            stats["skipped_unperturbed"] += int(np.count_nonzero(inputs.skip))
+            stats["skipped_unperturbed"] += int(np.count_nonzero(inputs.unperturbed))
+            if cfg.unit_switch:
+                for unit in UNITS:
+                    if inputs.off[unit].any():
+                        stats[f"{unit}_switched_off"] += int(np.count_nonzero(inputs.off[unit]))
+                stats["units_switched_off"] += int(np.count_nonzero(every_unit_off(cfg, part)))
             hist = np.bincount(inputs.enabled.sum(axis=1), minlength=cfg.n_lights + 1)
             stats["lights_enabled"] = [a + int(b) for a, b in zip(stats["lights_enabled"], hist)]
             slots = inputs.enabled.sum(axis=0)
@@ -370,20 +420,27 @@ def _specification_slot(inputs: StageInputs, i, acc_d, acc_s, stats, probe):
     _count(stats, "k_saturate", on & (k > cfg.k_one))
     probe.see("k", k, on)
     if cfg.diffuse_unit:
+        off = inputs.off["diffuse"]
+        live = on if off is None else on & ~off   # a unit switched off counts no event
         dot = _dot3(inputs.normals, slot_vector(cfg, tri, "light", i, t, inputs.bary))
-        fd = diffuse_intensity(cfg, dot, on, stats)
-        _add_term(cfg, acc_d, "diffuse", dot, fd, k, on, tri["diffuse_color"][i].take(t, axis=1), probe)
+        fd = diffuse_intensity(cfg, dot, live, stats)
+        _add_term(cfg, acc_d, "diffuse", dot, fd, k, on, off, tri["diffuse_color"][i].take(t, axis=1), probe)
     if cfg.specular_unit:
+        off = inputs.off["specular"]
+        live = on if off is None else on & ~off
         dot = _dot3(inputs.normals, slot_vector(cfg, tri, "half", i, t, inputs.bary))
-        addr = power_address(cfg, dot, on, stats)
+        addr = power_address(cfg, dot, live, stats)
         probe.see("power address", addr, on)
         fs = specular_intensity(cfg, inputs.tables, inputs.table_of, addr)
-        _add_term(cfg, acc_s, "specular", dot, fs, k, on, tri["specular_color"][i].take(t, axis=1), probe)
+        _add_term(cfg, acc_s, "specular", dot, fs, k, on, off, tri["specular_color"][i].take(t, axis=1), probe)
 
 
-def _add_term(cfg, acc, unit, dot, intensity, k, on, colour, probe):
-    """``acc += (I·k)·colour`` on the enabled fragments, each signal shown to the probe."""
+def _add_term(cfg, acc, unit, dot, intensity, k, on, off, colour, probe):
+    """``acc += (I·k)·colour`` on the enabled fragments, 0 where ``off`` switches the unit off,
+    each signal shown to the probe."""
     modulated = modulate_k(cfg, intensity, k)
+    if off is not None:
+        modulated = switch_off(modulated, off)
     term = (modulated * on) * colour
     for name, values in ((f"P ({unit})", dot), (f"f{unit[0]}", intensity), (f"f{unit[0]}·k", modulated),
                          (f"term ({unit})", term)):
@@ -406,6 +463,7 @@ def fragment_stage_float(stream: FloatFragmentStream):
     skip = np.zeros(len(frags), bool)
     if cfg.skip_unperturbed:
         skip = (normals[:, 0] == 0) & (normals[:, 1] == 0) & (normals[:, 2] == 1)
+    lit = {unit: ~switched_off(cfg, frags, unit) for unit in UNITS}
     enabled = light_enables(cfg, tri["enable"][t], skip)
     shininess = tri["shininess"][t]
     acc_d = np.zeros((len(frags), 3))
@@ -421,11 +479,11 @@ def fragment_stage_float(stream: FloatFragmentStream):
         k = np.minimum(tri["k"][t, i], 1.0)
         if cfg.diffuse_unit:
             fd = np.clip(np.einsum("ij,ij->i", normals, vector("light", i)), 0.0, 1.0)
-            acc_d += (fd * k * on)[:, None] * tri["diffuse_color"][t, i]
+            acc_d += (fd * k * (on & lit["diffuse"]))[:, None] * tri["diffuse_color"][t, i]
         if cfg.specular_unit:
             x = np.clip(np.einsum("ij,ij->i", normals, vector("half", i)), 0.0, 1.0)
             fs = np.power(x, shininess)
-            acc_s += (fs * k * on)[:, None] * tri["specular_color"][t, i]
+            acc_s += (fs * k * (on & lit["specular"]))[:, None] * tri["specular_color"][t, i]
     return combine_float(cfg, frags["gouraud"], frags["texel"], acc_d, acc_s)
 
 

@@ -60,6 +60,9 @@ def quantize_fragments(cfg: EngineConfig, float_fragments, palette_indices=None)
         frag[name] = ff[name]
     frag["gouraud"] = unorm_code(ff["gouraud"], cfg.color_max)
     frag["texel"] = unorm_code(ff["texel"], cfg.color_max)
+    for name in ("diffuse_off", "specular_off"):
+        if name in frag.dtype.names:
+            frag[name] = ff[name]
     if "bary" in frag.dtype.names:
         frag["bary"] = bary_code(ff["bary"], cfg.interp_frac_bits)
     if cfg.normal_source == "direct":

@@ -20,7 +20,8 @@ The records (``RECORDS``):
 ``bump_state``
     one triangle's state: per light slot its vectors, colours and k; the enables.
 ``fragment``
-    a fragment as the rasterizer sends it (a palette index or a normal).
+    a fragment as the rasterizer sends it (a palette index or a normal); with
+    ``unit_switch``, its colour fragment's bits that turn each unit off.
 ``normal_fragment``
     the same after the palette: always the normal (the float records also
     carry the normal, never an index).
@@ -156,6 +157,14 @@ BARY = Field("bary", lambda cfg: cfg.interp_frac_bits + 1, False, (3,), "u4", "f
 FIRST = Field("first", lambda cfg: 1)
 
 
+def _switch(unit):
+    """The colour fragment's bit that turns ``unit`` off for the fragment (section 4.2)."""
+    return Field(f"{unit}_off", lambda cfg: 1, False, (), "u1", "u1", lambda cfg: cfg.unit_switch and _uses(unit)(cfg))
+
+
+DIFFUSE_OFF, SPECULAR_OFF = _switch("diffuse"), _switch("specular")
+
+
 RECORDS = {record.name: record for record in (
     Record("bump_state", (
         Slots("lights", (LIGHT, LIGHT_VERTEX, HALF, HALF_VERTEX, DIFFUSE_COLOR, SPECULAR_COLOR, K)),
@@ -170,6 +179,7 @@ RECORDS = {record.name: record for record in (
         Field("y", None, dtype="i4", float_dtype="i4"),
         GOURAUD,
         TEXEL,
+        DIFFUSE_OFF, SPECULAR_OFF,
         NORMAL,
         Field("index", lambda cfg: cfg.palette_index_bits, False, (), "u2", None,
               lambda cfg: cfg.normal_source == "palette"),
@@ -183,6 +193,7 @@ RECORDS = {record.name: record for record in (
         NORMAL,
         GOURAUD,
         TEXEL,
+        DIFFUSE_OFF, SPECULAR_OFF,
         LIGHT, LIGHT_VERTEX, DIFFUSE_COLOR,
         HALF, HALF_VERTEX, SPECULAR_COLOR,
         BARY,

@@ -3,7 +3,9 @@
 The axes are read off the fields' metadata (an integer's range, a flag, a
 choice), so a field added to the configuration joins the search by itself.
 Held at the base are only the rasterizer's widths (:data:`HELD`): they shape
-the fragments the engine receives, not the engine the gate count measures.
+the fragments the engine receives, not the engine the gate count measures;
+and ``unit_switch``, which carries what a scene's materials ask for: on a
+scene that switches no unit off it changes no image and only adds gates.
 A space may be narrowed to a sweep's ``[values]`` (``--space``), which makes
 it small enough to search as a grid.
 """
@@ -20,7 +22,7 @@ from gbump.model.errors import ConfigError
 
 __all__ = ["HELD", "Space", "full_space", "sweep_space"]
 
-HELD = ("subpixel_bits", "depth_bits", "color_dda_frac_bits")
+HELD = ("subpixel_bits", "depth_bits", "color_dda_frac_bits", "unit_switch")
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,8 @@ power table bits 32–63 is written, while the unit is idle, as at the top),
 the unit's Verilog and a ``ports.json`` with every payload's bit map.
 
 The ops are derived from the stream by the specification's own enable rule
-(``light_enables`` after the unperturbed skip), whole-array.
+(``light_enables`` after ``passes_unlit``: the unperturbed skip and the
+fragments that switch every unit off), whole-array.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from amaranth.lib import data, wiring
 
 from gbump.hdl.blend import BlendingUnit
 from gbump.hdl.light_loop import LightLoop
-from gbump.model.spec.fragment import fetch_normals, light_enables, unperturbed_mask
+from gbump.model.spec.fragment import fetch_normals, light_enables, passes_unlit
 from gbump.model.spec.packing import pack
 from gbump.model.spec.record_fields import field_axes, leaves, record_width
 from gbump.model.spec.records import FragmentStream
@@ -43,8 +44,7 @@ def light_ops(stream: FragmentStream) -> tuple[np.ndarray, dict]:
     frags, tris = stream.fragments, stream.triangles
     t = frags["triangle"].astype(np.intp)
     normals = _normals(stream)
-    skip = unperturbed_mask(cfg, normals) if cfg.skip_unperturbed else np.zeros(len(frags), bool)
-    enabled = light_enables(cfg, tris["enable"][t], skip)
+    enabled = light_enables(cfg, tris["enable"][t], passes_unlit(cfg, frags, normals))
     lit_frag, lit_slot = np.nonzero(enabled)
     dark = np.flatnonzero(~enabled.any(axis=1))
     frag_of = np.concatenate([lit_frag, dark])
@@ -61,7 +61,8 @@ def light_ops(stream: FragmentStream) -> tuple[np.ndarray, dict]:
               "k": np.where(has_light, tri["k"][np.arange(len(slot)), slot], 0),
               "gouraud": frags["gouraud"][frag_of], "texel": frags["texel"][frag_of]}
     for name in set(field_axes("light_op", cfg)) - set(per_op):
-        per_op[name] = frags[name][frag_of] if name == "bary" else tri[name][np.arange(len(slot)), slot]
+        per_fragment = name in frags.dtype.names   # the weights and the units' off bits
+        per_op[name] = frags[name][frag_of] if per_fragment else tri[name][np.arange(len(slot)), slot]
     return frag_of, per_op
 
 

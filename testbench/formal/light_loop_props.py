@@ -20,7 +20,7 @@ fragment is skipped) and asserts:
 
 from __future__ import annotations
 
-from amaranth.hdl import Assert, Assume, Module, Mux, ResetSignal, Signal
+from amaranth.hdl import Assert, Assume, Cat, Module, Mux, ResetSignal, Signal
 from amaranth.lib import stream, wiring
 from amaranth.lib.wiring import In
 
@@ -73,6 +73,9 @@ class LightLoopProperties(wiring.Component):
             normal = frag.normal
             flat = (normal[0] == 0) & (normal[1] == 0) & (normal[2] == cfg.normal_one - 1)
             enable = Mux(flat, 0, enable)
+        if cfg.unit_switch:
+            units = [unit for unit in ("diffuse", "specular") if getattr(cfg, f"{unit}_unit")]
+            enable = Mux(Cat(*(frag[f"{unit}_off"] for unit in units)).all(), 0, enable)
         with m.If(state_in):
             m.d.sync += bump.eq(unit.state.p)
 

@@ -21,7 +21,7 @@ from gbump.model.pipeline.render import RenderResult, render_scene
 __all__ = ["SceneHardware", "scene_hardware", "gate_comparison", "REDUCED_FIELDS"]
 
 # The fields scene_config may change.
-REDUCED_FIELDS = ("n_lights", "diffuse_unit", "specular_unit", "palette_index_bits")
+REDUCED_FIELDS = ("n_lights", "diffuse_unit", "specular_unit", "palette_index_bits", "unit_switch")
 
 
 @dataclass

@@ -11,6 +11,8 @@ The bins of one configuration (units and modes it lacks have no bins):
   final colour above the colour maximum (the last only in the paper's order
   with a specular unit: nothing else is added after the texture multiply);
 - ``skipped_unperturbed`` (with ``skip_unperturbed``);
+- ``diffuse_switched_off``, ``specular_switched_off`` (each unit the engine
+  has) and ``units_switched_off`` (every unit off: one cycle), with ``unit_switch``;
 - ``power_table_reloads`` and ``palette_reloads``: loads between triangles,
   after the first load of a run;
 - ``input_stall_cycles``, ``input_wait_cycles`` (the RTL held ``frag.ready``
@@ -51,6 +53,9 @@ def coverage_bins(cfg: EngineConfig) -> list[str]:
     bins += [name for name, possible in _ARITHMETIC.items() if possible(cfg)]
     if cfg.skip_unperturbed:
         bins.append("skipped_unperturbed")
+    if cfg.unit_switch:
+        bins += [f"{unit}_switched_off" for unit in ("diffuse", "specular") if getattr(cfg, f"{unit}_unit")]
+        bins.append("units_switched_off")
     if cfg.specular_unit:
         bins.append("power_table_reloads")
     if cfg.normal_source == "palette":
@@ -68,7 +73,7 @@ def measure_coverage(cfg: EngineConfig, stage_stats: dict, result: EngineResult)
     for i, fragments in enumerate(stage_stats["slots_enabled"]):
         counts[f"slot_{i}_enabled"] = int(fragments)
     for name in counts:
-        if name in _ARITHMETIC or name == "skipped_unperturbed":
+        if name in _ARITHMETIC or name == "skipped_unperturbed" or name.endswith("_switched_off"):
             counts[name] = int(stage_stats[name])
     c = result.counters
     if "power_table_reloads" in counts:

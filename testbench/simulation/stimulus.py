@@ -57,6 +57,11 @@ def random_float_stream(cfg: EngineConfig, fragments: int, triangles: int, seed:
     frag["normal"] = normals
     if "bary" in frag.dtype.names:
         frag["bary"] = rng.dirichlet((1.0, 1.0, 1.0), fragments)
+    # With the unit switch, a unit is off on a third of the fragments (both off on a ninth);
+    # drawn last, so that the other fields stay as without the switch.
+    for name in ("diffuse_off", "specular_off"):
+        if name in frag.dtype.names:
+            frag[name] = rng.random(fragments) < 1 / 3
     return FloatFragmentStream(cfg, tri, frag)
 
 
