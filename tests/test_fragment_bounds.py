@@ -105,7 +105,13 @@ INTERPOLATED = [
 ]
 
 
-@pytest.mark.parametrize("cfg", CONFIGS + [EngineConfig()] + INTERPOLATED, ids=lambda c: f"{c.normal_source}-{c.pipeline_order}-{c.normal_bits}-{c.half_vector}-{c.light_vector}")
+# Random streams switch each unit off on a third of the fragments: the bound holds for every fragment.
+SWITCHED = [EngineConfig(normal_source="direct", unit_switch=True)]
+
+
+@pytest.mark.parametrize("cfg", CONFIGS + [EngineConfig()] + INTERPOLATED + SWITCHED,
+                         ids=lambda c: f"{c.normal_source}-{c.pipeline_order}-{c.normal_bits}-{c.half_vector}-"
+                                       f"{c.light_vector}{'-switch' if c.unit_switch else ''}")
 def test_whole_stage_within_bound_on_random_streams(cfg):
     fixed, floats = random_stream(cfg, 60_000, 300, seed=3, color_max=0.6)
     out = fragment_stage_fixed(fixed)

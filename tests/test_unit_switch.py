@@ -5,8 +5,8 @@ with stalls, tb.v in Icarus, the cocotb kit on Icarus, Verilator on a frame
 of Figure 10), the cost of a fragment that switches every unit off (one
 cycle, as one without a light) and of one that switches one unit off (its
 lights, as the other unit needs them), the switch's absence when the
-configuration lacks it, the smallest engine for a stream, and fixed against
-float within the stage's bound.
+configuration lacks it, and the smallest engine for a stream (fixed against
+float within the stage's bound: tests/test_fragment_bounds.py).
 """
 
 import shutil
@@ -21,8 +21,7 @@ from gbump.model.config import EngineConfig
 from gbump.model.gallery.figures import FIGURE_SCENES, units_on
 from gbump.model.scene.description import load_scene
 from gbump.model.skip.needs import repack_stream, scene_config
-from gbump.model.spec.bounds import fragment_error_bound
-from gbump.model.spec.fragment import fragment_stage_fixed, fragment_stage_float
+from gbump.model.spec.fragment import fragment_stage_fixed
 from gbump.model.spec.record_fields import field_axes
 from gbump.model.spec.records import FragmentStream, fragment_dtype, triangle_dtype
 from gbump.testbench.cocotb.engine import CocotbEngine
@@ -173,14 +172,3 @@ def test_the_smallest_engine_for_a_stream_keeps_the_switch_only_if_a_fragment_us
     assert not reduced.unit_switch
     assert np.array_equal(fragment_stage_fixed(repack_stream(stream, reduced)), fragment_stage_fixed(stream))
 
-
-def test_fixed_against_float_within_the_bound_with_units_switched_off():
-    cfg = EngineConfig(unit_switch=True, normal_source="direct")
-    fixed, floats = random_stream(cfg, 8_000, 60, seed=37, color_max=0.6)
-    assert np.array_equal(fixed.fragments["specular_off"], floats.fragments["specular_off"])
-    out = fragment_stage_fixed(fixed)
-    ref = fragment_stage_float(floats) * cfg.color_max
-    shininess = floats.triangles["shininess"][floats.fragments["triangle"]]
-    for s in np.unique(shininess):
-        rows = shininess == s
-        assert np.abs(out[rows] - ref[rows]).max() <= fragment_error_bound(cfg, s).output_lsb
