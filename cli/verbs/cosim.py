@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -46,6 +47,7 @@ def _probability(text: str) -> float:
 
 def run(args) -> int:
     from gbump.model.files import output_folder
+    from gbump.model.pipeline import workers
     from gbump.model.scene.description import load_scene
     from gbump.testbench.simulation.cosim import cosim_scene, make_engine
     from gbump.testbench.simulation.protocol import EngineError
@@ -53,6 +55,8 @@ def run(args) -> int:
 
     if args.output:
         output_folder(args.output)  # a bad folder fails before the work, not after it
+    # The simulator runs beside the model's fragment stage: it keeps one core, the model the rest.
+    workers.set_jobs(max((os.cpu_count() or 1) - 1, 1))
     cfg = config_from_args(args)
     scene = load_scene(args.scene)
     engine = make_engine(args.engine, cfg)

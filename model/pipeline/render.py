@@ -232,16 +232,20 @@ def build_frame(scene_or_prepared, cfg: EngineConfig | None = None, size=(640, 4
 
 
 def render_scene(scene, cfg: EngineConfig | None = None, mode: str = "fixed", size=(640, 480),
-                 progress=None, skip: bool = False) -> RenderResult:
+                 progress=None, skip: bool = False, stream_ready=None) -> RenderResult:
     """Render ``scene`` (a Scene or PreparedScene) in ``mode`` at ``size`` = (w, h)."""
-    return render_frame(build_frame(scene, cfg, size, progress), mode, skip)
+    return render_frame(build_frame(scene, cfg, size, progress), mode, skip, stream_ready)
 
 
-def render_frame(frame: Frame, mode: str = "fixed", skip: bool = False) -> RenderResult:
+def render_frame(frame: Frame, mode: str = "fixed", skip: bool = False, stream_ready=None) -> RenderResult:
     """``skip`` (fixed mode): disable the bump lights each triangle cannot use and
     compute the fragment stage's shortcuts (``model/skip/frame.py``,
     ``model/spec/fast_stage.py``); the image is the same bit for bit, and
-    ``stats["skip"]`` says what was skipped."""
+    ``stats["skip"]`` says what was skipped.
+
+    ``stream_ready`` (fixed mode), if given, is called with the stream as soon as
+    it is made, before the fragment stage runs: co-simulation starts the
+    simulator on it there, so that the two overlap."""
     if mode not in MODES:
         raise ValueError(f"mode must be one of {', '.join(MODES)}, not {mode!r}")
     timings = dict(frame.timings)
@@ -268,6 +272,8 @@ def render_frame(frame: Frame, mode: str = "fixed", skip: bool = False) -> Rende
             if skip:
                 stream, cull = cull_frame_lights(frame, stream)
             start = add_time(timings, "stream", start)
+            if stream_ready is not None:
+                stream_ready(stream)
             colors, stats["stage"] = fixed_colors(stream, fragment_stage_fast if skip else fragment_stage_fixed)
             background = unorm_code(frame.prepared.scene.background, cfg.color_max).astype(np.uint16)
         else:

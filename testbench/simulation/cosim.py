@@ -14,6 +14,7 @@ some fragment reached).
 from __future__ import annotations
 
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -140,19 +141,12 @@ def _mismatch(stream, i, expected, got) -> dict:
             "got": [int(v) for v in got]}
 
 
-def _run(engine, stream, stalls, expected=None, stats=None):
-    """Colours the model expects, the engine's result and the coverage. ``expected`` and
-    ``stats``: the model's colours and event counts of ``stream``, if at hand."""
-    if expected is None:
-        stats = {}
-        expected = fragment_stage_fixed(stream, stats)
-    result = engine.run(stream, stalls=stalls or StallPattern())
-    return expected, result, measure_coverage(stream.cfg, stats, result)
-
-
 def cosim_stream(engine, stream: FragmentStream, stalls: StallPattern | None = None) -> CosimReport:
     """Run ``stream`` on ``engine`` and compare each fragment's colour with the model's."""
-    expected, result, coverage = _run(engine, stream, stalls)
+    stats = {}
+    expected = fragment_stage_fixed(stream, stats)
+    result = engine.run(stream, stalls=stalls or StallPattern())
+    coverage = measure_coverage(stream.cfg, stats, result)
     bad = np.flatnonzero(np.any(result.colors != expected, axis=1))
     shown = [_mismatch(stream, i, expected[i], result.colors[i]) for i in bad[:MISMATCHES_SHOWN]]
     return CosimReport(engine.name, len(stream.fragments), len(bad), shown, result, coverage,
@@ -167,12 +161,18 @@ def cosim_scene(scene, cfg: EngineConfig, size, engine, stalls: StallPattern | N
     then spends no cycle on them) and takes its shortcuts; ``skip`` in the
     report says what was skipped.
     """
-    start = time.perf_counter()
-    render, cached = model_render(scene, cfg, size, skip)
-    render_seconds = time.perf_counter() - start
+    with ThreadPoolExecutor(1, thread_name_prefix="gbump-engine") as simulator:
+        running = []
+        # The engine runs the stream while the model computes its colours (the ctypes call of
+        # the Verilator engine releases the GIL): the wall time is the longer of the two.
+        start = time.perf_counter()
+        render, cached = model_render(scene, cfg, size, skip, lambda stream: running.append(
+            simulator.submit(engine.run, stream, stalls=stalls or StallPattern())))
+        render_seconds = time.perf_counter() - start
+        result = running[0].result()
     stream = render.stream
-    # The render's colours and event counts are those of the fragment stage on this very stream.
-    _, result, coverage = _run(engine, stream, stalls, render.colors, render.stats["stage"])
+    # The render's event counts are those of the fragment stage on this very stream.
+    coverage = measure_coverage(cfg, render.stats["stage"], result)
     rtl_image = render.recompose(result.colors)
     differs = np.any(rtl_image != render.image, axis=2)
     ys, xs = np.nonzero(differs)

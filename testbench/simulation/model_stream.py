@@ -58,12 +58,13 @@ def scene_key(scene) -> tuple:
     return (_parts(dataclasses.replace(scene, source="", base_dir=Path("."))), *files)
 
 
-def model_render(scene, cfg: EngineConfig, size, skip: bool):
+def model_render(scene, cfg: EngineConfig, size, skip: bool, stream_ready=None):
     """``render_scene(scene, cfg, "fixed", size, skip=skip)``, from the cache when it holds it.
 
     Returns a :class:`~gbump.model.pipeline.render.RenderResult` with the stream,
     colours, image and the stats co-simulation reports, and whether it came
-    from the cache.
+    from the cache. ``stream_ready``, if given, is called with the stream as
+    soon as it exists (before the model's colours are computed or loaded).
     """
     from gbump.model.pipeline.render import RenderResult, render_scene
 
@@ -72,11 +73,13 @@ def model_render(scene, cfg: EngineConfig, size, skip: bool):
     if entry is not None:
         stream = FragmentStream(cfg, entry["triangles"], entry["fragments"], entry["power_tables"],
                                 entry["palette"] if entry["palette"].size else None)
+        if stream_ready is not None:
+            stream_ready(stream)
         stats = json.loads(bytes(entry["stats"]).decode())
         xy = (stream.fragments["x"], stream.fragments["y"])
         return RenderResult("fixed", tuple(size), entry["image"], stream, None, entry["colors"], entry["background"],
                             cfg.color_max, stats, {}, xy), True
-    render = render_scene(scene, cfg, "fixed", size, skip=skip)
+    render = render_scene(scene, cfg, "fixed", size, skip=skip, stream_ready=stream_ready)
     s = render.stream
     stats = {name: render.stats[name] for name in _STATS if name in render.stats}
     _STREAMS.store(key, {
