@@ -79,6 +79,10 @@ def to_float(image, color_max: int | None = None) -> np.ndarray:
     return image.astype(np.float64)
 
 
+_CONVERT_PIXELS = 1 << 20
+_FORMAT_DTYPES = {oiio.FLOAT: np.float32, oiio.UINT16: np.uint16, oiio.UINT8: np.uint8}
+
+
 def write_image(path, image, color_max: int | None = None) -> None:
     """Write float pixels in [0, 1] or integer codes (with ``color_max``) to ``path``, atomically.
 
@@ -86,14 +90,19 @@ def write_image(path, image, color_max: int | None = None) -> None:
     ones written, so a truncated or damaged file never takes the old one's place.
     """
     path = check_image_output(path)
-    pixels = to_float(image, color_max)
-    rows, cols, channels = pixels.shape
+    image = np.asarray(image)
+    rows, cols, channels = image.shape
     if path.suffix.lower() in _FLOAT_FORMATS:
-        data, fmt = pixels.astype(np.float32), oiio.FLOAT
+        fmt, convert = oiio.FLOAT, lambda pixels: pixels.astype(np.float32)
     elif color_max is not None and color_max > 255 or (color_max is None and path.suffix.lower() in {".tif", ".tiff"}):
-        data, fmt = np.floor(np.clip(pixels, 0, 1) * 65535 + 0.5).astype(np.uint16), oiio.UINT16
+        fmt, convert = oiio.UINT16, lambda pixels: np.floor(np.clip(pixels, 0, 1) * 65535 + 0.5).astype(np.uint16)
     else:
-        data, fmt = np.floor(np.clip(pixels, 0, 1) * 255 + 0.5).astype(np.uint8), oiio.UINT8
+        fmt, convert = oiio.UINT8, lambda pixels: np.floor(np.clip(pixels, 0, 1) * 255 + 0.5).astype(np.uint8)
+    data = np.empty((rows, cols, channels), _FORMAT_DTYPES[fmt])
+    # A few rows at a time: a whole 16384² frame in float64 would be 6 GiB, and each step a copy.
+    step = max(_CONVERT_PIXELS // max(cols, 1), 1)
+    for top in range(0, rows, step):
+        data[top:top + step] = convert(to_float(image[top:top + step], color_max))
     with atomic_path(path, lambda tmp: _check_written(tmp, path, data, fmt)) as tmp, quiet_stderr():
         out = oiio.ImageOutput.create(str(tmp))
         if not out.open(str(tmp), oiio.ImageSpec(cols, rows, channels, fmt)):

@@ -173,3 +173,23 @@ def test_two_halves_give_one_result(monkeypatch):
     split = render_frame(frame, "fixed")
     assert np.array_equal(whole.image, split.image)
     assert whole.stats["stage"] == split.stats["stage"] and split.stats["stage"]["fragments"] > 100
+
+
+@pytest.mark.parametrize("name, color_max", [("a.png", 255), ("b.png", 1023), ("c.tif", None), ("d.exr", None)])
+def test_an_image_written_a_few_rows_at_a_time_is_the_whole_conversion(tmp_path, monkeypatch, name, color_max):
+    import OpenImageIO as oiio
+    from gbump.model import image_io
+
+    rng = np.random.default_rng(7)
+    image = rng.integers(0, color_max + 1, (37, 11, 3)) if color_max else rng.random((37, 11, 3))
+    monkeypatch.setattr(image_io, "_CONVERT_PIXELS", 50)   # blocks of 4 rows
+    image_io.write_image(tmp_path / name, image, color_max)
+    pixels = image_io.to_float(image, color_max)
+    whole = {".png": np.floor(np.clip(pixels, 0, 1) * 255 + 0.5), ".tif": np.floor(np.clip(pixels, 0, 1) * 65535 + 0.5),
+             ".exr": pixels.astype(np.float32)}[(tmp_path / name).suffix]
+    if color_max == 1023:
+        whole = np.floor(np.clip(pixels, 0, 1) * 65535 + 0.5)
+    inp = oiio.ImageInput.open(str(tmp_path / name))
+    back = inp.read_image(format=inp.spec().format)
+    inp.close()
+    assert np.array_equal(np.asarray(back).reshape(image.shape), whole)
