@@ -35,3 +35,19 @@ def test_the_key_sees_every_part_of_the_scene():
     moved = dataclasses.replace(scene, lights=(light, *scene.lights[1:]))
     assert scene_key(scene) == scene_key(load_scene("torus-spheres"))
     assert scene_key(moved) != scene_key(scene)
+
+
+def test_the_stream_is_handed_on_before_the_model_colours_it(tmp_path, monkeypatch):
+    from gbump.model.pipeline import render
+
+    monkeypatch.setenv("GBUMP_CACHE", str(tmp_path))
+    scene, cfg, size = load_scene("torus-spheres"), EngineConfig(), (24, 20)
+    coloured = []
+    stage = render.fixed_colors
+    monkeypatch.setattr(render, "fixed_colors", lambda *a: coloured.append(True) or stage(*a))
+    for cached in (False, True):
+        seen, before = [], len(coloured)
+        result, hit = model_render(scene, cfg, size, True, lambda stream: seen.append((stream, len(coloured))))
+        assert hit == cached and len(seen) == 1
+        stream, colourings_before = seen[0]
+        assert stream is result.stream and colourings_before == before

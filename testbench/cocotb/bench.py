@@ -23,7 +23,7 @@ from gbump.model.spec.records import FragmentStream
 from gbump.testbench.cocotb.drivers import ColorSink, FragmentDriver, Port, StateDriver, TableLoader
 from gbump.testbench.cocotb.scoreboard import ColorMonitor, Scoreboard
 from gbump.testbench.simulation.protocol import COUNTERS, WATCHDOG_CYCLES, EngineError, EngineResult
-from gbump.testbench.simulation.pysim import _Payloads, prepare
+from gbump.testbench.simulation.packing import _Payloads, prepare
 from gbump.testbench.simulation.stalls import StallPattern
 
 __all__ = ["PipelineBench", "CLOCK_NS"]

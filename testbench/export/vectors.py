@@ -41,7 +41,7 @@ from gbump.model.spec.records import FragmentStream
 from gbump.testbench.export.hexfiles import hex_lines
 from gbump.testbench.export.tb_verilog import LOAD_KEEP, VectorSizes, testbench_text
 from gbump.testbench.export.units import unit_files
-from gbump.testbench.simulation.pysim import prepare
+from gbump.testbench.simulation.packing import prepare
 from gbump.testbench.simulation.stalls import StallPattern
 
 __all__ = ["export_vectors", "ICARUS_SCRIPT", "VERILATOR_SCRIPT"]

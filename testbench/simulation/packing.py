@@ -12,13 +12,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from gbump.model.config import EngineConfig
-from gbump.model.spec.packing import from_ints, pack, unpack
+from gbump.model.spec.packing import as_ints, from_ints, pack, unpack
 from gbump.model.spec.record_fields import record_width
 from gbump.model.spec.records import FragmentStream
 
-from gbump.testbench.simulation.protocol import DrivePlan
+from gbump.testbench.simulation.protocol import DrivePlan, plan_stream
 
-__all__ = ["PackedStream", "pack_stream"]
+__all__ = ["PackedStream", "pack_stream", "prepare"]
 
 
 @dataclass(frozen=True)
@@ -69,3 +69,23 @@ def pack_stream(stream: FragmentStream, plan: DrivePlan) -> PackedStream:
         palette = pack("palette_entry", cfg, {"normal": palettes.reshape(-1, 3)})
         palette = palette.reshape(len(palettes), cfg.palette_entries, palette.shape[-1])
     return PackedStream(frag, first, state, power, palette, cfg)
+
+
+class _Payloads:
+    """A packed stream as the integers the simulator's ports take."""
+
+    def __init__(self, packed: PackedStream, plan: DrivePlan):
+        self.frag = as_ints(packed.frag)
+        self.first = packed.first.astype(bool).tolist()
+        self.state = as_ints(packed.state)
+        self.power = [as_ints(table) for table in packed.power]
+        self.palette = [as_ints(palette) for palette in packed.palette]
+        self.load_at = plan.load_at.tolist()
+        self.load_power = plan.load_power.tolist()
+        self.load_palette = plan.load_palette.tolist()
+
+
+def prepare(stream: FragmentStream):
+    """The drive plan of ``stream`` and its payloads packed for the pipeline's ports."""
+    plan = plan_stream(stream)
+    return plan, pack_stream(stream, plan)

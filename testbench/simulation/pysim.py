@@ -22,11 +22,11 @@ from amaranth.sim import Simulator
 
 from gbump.hdl.top import FragmentPipeline
 from gbump.model.config import EngineConfig, require_config
-from gbump.model.spec.packing import as_ints
 from gbump.model.spec.records import FragmentStream
 
-from gbump.testbench.simulation.packing import PackedStream, pack_stream
-from gbump.testbench.simulation.protocol import COUNTERS, WATCHDOG_CYCLES, DrivePlan, EngineError, EngineResult, plan_stream
+# _Payloads and prepare live with the packer (no Amaranth); imported here for the driver and its users.
+from gbump.testbench.simulation.packing import PackedStream, _Payloads, prepare
+from gbump.testbench.simulation.protocol import COUNTERS, WATCHDOG_CYCLES, DrivePlan, EngineError, EngineResult
 from gbump.testbench.simulation.stalls import StallPattern
 
 __all__ = ["PysimEngine", "PysimDriver", "Bench", "prepare", "run"]
@@ -44,26 +44,6 @@ class Bench(Elaboratable):
         m.domains.sync = self.domain
         m.submodules.dut = self.dut
         return m
-
-
-class _Payloads:
-    """A packed stream as the integers the simulator's ports take."""
-
-    def __init__(self, packed: PackedStream, plan: DrivePlan):
-        self.frag = as_ints(packed.frag)
-        self.first = packed.first.astype(bool).tolist()
-        self.state = as_ints(packed.state)
-        self.power = [as_ints(table) for table in packed.power]
-        self.palette = [as_ints(palette) for palette in packed.palette]
-        self.load_at = plan.load_at.tolist()
-        self.load_power = plan.load_power.tolist()
-        self.load_palette = plan.load_palette.tolist()
-
-
-def prepare(stream: FragmentStream):
-    """The drive plan of ``stream`` and its payloads packed for the pipeline's ports."""
-    plan = plan_stream(stream)
-    return plan, pack_stream(stream, plan)
 
 
 class PysimDriver:
