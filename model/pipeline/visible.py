@@ -11,9 +11,10 @@ stream's triangles as a whole, so each shaded fragment's colour, and the
 image, are those of the full stream bit for bit (``tests/test_visible.py``).
 
 Peak memory is the depth buffer, the last-writer buffer and the image (4 + 4
-+ 6 bytes a pixel), one batch's working set, and what the stream's fragments
-are made from: each span's piece, row and first column and each fragment's
-span and column (32 bytes a span, 8 a fragment).
++ 6 bytes a pixel), one batch's working set on each thread, and each span's
+piece, row and first and last column (32 bytes a span): the shading walks
+the spans' pixels again and keeps those whose last writer is the span's
+piece, so nothing is kept per fragment between the two passes.
 """
 
 from __future__ import annotations
@@ -105,7 +106,7 @@ def render_visible(prepared, size, skip: bool = False, progress=None, keep: bool
 def _last_writers(scan, progress):
     """One pass over the batches: depth buffer, last writer (piece, -1 for none) of each pixel,
     stream fragments per input triangle, the colour DDA's longest walk, and each batch's
-    spans with its fragments' span and column (what the stream's fragments are made from)."""
+    spans (what the shown fragments are made from)."""
     cfg, setup = scan.cfg, scan.setup
     width, height = scan.size
     zbuf = depth_buffer(cfg, scan.size)
@@ -121,7 +122,7 @@ def _last_writers(scan, progress):
         last = frags.depth == zbuf.take(pix)
         owner[pix[last]] = frags.piece[last]
         per_source += np.bincount(setup.source.take(frags.piece), minlength=len(per_source))
-        batches.append((spans, frags.row.astype(np.int32), frags.x.astype(np.int32)))
+        batches.append(spans)
     return zbuf, owner, per_source, steps, batches
 
 
@@ -131,11 +132,14 @@ def _shade(scan, stream, rank, dda, stage, image, owner, zbuf, batch, kept):
     ``image``."""
     start = time.perf_counter()
     width = scan.size[0]
-    spans, row, x = batch
-    row = row.astype(np.int64)
+    spans = batch
+    # Every pixel of the batch's spans, in the rasterizer's order; a piece covers a pixel once,
+    # so the one that shows is the one its pixel's last writer names (which passed the early test).
+    count = spans.x1 - spans.x0 + 1
+    row = np.repeat(np.arange(len(count)), count)
+    x = np.arange(len(row)) - np.repeat(np.cumsum(count) - count - spans.x0, count)
     piece, y = spans.piece.take(row), spans.y.take(row)
     pix = y * width + x
-    # A fragment shows if no later one took its pixel (a piece covers a pixel once).
     keep = owner.take(pix) == piece
     if not keep.all():
         row, piece, y, pix = row[keep], piece[keep], y[keep], pix[keep]
