@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import gbump.model.pipeline.raster as raster
+import gbump.model.pipeline.visible as visible
 from gbump.model.config import EngineConfig
 from gbump.model.pipeline.prepare import prepare_scene
 from gbump.model.pipeline.render import build_frame, render_frame
@@ -79,3 +80,14 @@ def test_batches_and_row_splits(monkeypatch):
     assert np.array_equal(split.image, whole.image)
     assert split.stats["skip"] == whole.stats["skip"]
     assert split.stats["fragments"] == whole.stats["fragments"]
+
+
+@pytest.mark.parametrize("pixels", [1, 50])
+def test_shading_parts_of_a_few_spans(monkeypatch, pixels):
+    # Shading parts cut between spans (one span each, or a few): the same image, counts and colours.
+    prepared = prepare_scene(load_scene("teapot-mexican-hat"), EngineConfig())
+    whole = render_visible(prepared, SIZE, True)
+    monkeypatch.setattr(visible, "_SHADE_PIXELS", pixels)
+    split = render_visible(prepared, SIZE, True)
+    assert np.array_equal(split.image, whole.image) and np.array_equal(split.colors, whole.colors)
+    assert split.stats["skip"] == whole.stats["skip"] and split.stats["shaded"] == whole.stats["shaded"]

@@ -25,7 +25,7 @@ import numpy as np
 
 from gbump.model.pipeline import workers
 from gbump.model.pipeline.color_dda import dda_max_steps, dda_setup
-from gbump.model.pipeline.raster import Fragments, depth_buffer, raster_batches
+from gbump.model.pipeline.raster import Fragments, Spans, depth_buffer, raster_batches
 from gbump.model.pipeline.render import (RenderResult, add_time, build_frame, frame_part, render_frame, scan_frame,
                                          sum_stage_stats)
 from gbump.model.pipeline.stream import fixed_fragments, fixed_triangles, float_triangles, fragment_parts
@@ -36,6 +36,10 @@ from gbump.model.spec.fragment import fragment_stage_fixed
 from gbump.model.spec.records import FragmentStream, fragment_dtype
 
 __all__ = ["render_visible"]
+
+# Candidate pixels shaded at once: each thread's working set (a few hundred bytes a
+# fragment) stays small, and even a 1024² frame is shared by the pool's threads.
+_SHADE_PIXELS = 1 << 18
 
 
 
@@ -122,8 +126,16 @@ def _last_writers(scan, progress):
         last = frags.depth == zbuf.take(pix)
         owner[pix[last]] = frags.piece[last]
         per_source += np.bincount(setup.source.take(frags.piece), minlength=len(per_source))
-        batches.append(spans)
+        batches += _parts(spans)
     return zbuf, owner, per_source, steps, batches
+
+
+def _parts(spans):
+    """The spans in runs of about :data:`_SHADE_PIXELS` pixels, in order, cut between spans."""
+    total = np.cumsum(spans.x1 - spans.x0 + 1)
+    cuts = np.searchsorted(total, np.arange(_SHADE_PIXELS, total[-1], _SHADE_PIXELS), side="right")
+    bounds = [0, *sorted(set(cuts.tolist()) - {0, len(total)}), len(total)]
+    return [Spans(*(getattr(spans, f)[a:b] for f in ("piece", "y", "x0", "x1"))) for a, b in zip(bounds[:-1], bounds[1:])]
 
 
 def _shade(scan, stream, rank, dda, stage, image, owner, zbuf, batch, kept):
