@@ -5,13 +5,13 @@ stream of ``render.py``); the frame buffer keeps the last of them at each
 pixel. :func:`render_visible` rasterizes the triangles batch by batch against
 the whole frame's depth buffer, remembering only each pixel's last writer
 (its piece), then builds the stream's records for those fragments alone and
-shades them, batch by batch (on the pool's threads). Every record is made from the
+shades them, part by part (on the pool's threads). Every record is made from the
 fragment's own piece, pixel and span, and the triangle records for the
 stream's triangles as a whole, so each shaded fragment's colour, and the
 image, are those of the full stream bit for bit (``tests/test_visible.py``).
 
 Peak memory is the depth buffer, the last-writer buffer and the image (4 + 4
-+ 6 bytes a pixel), one batch's working set on each thread, and each span's
++ 6 bytes a pixel), one part's working set on each thread, and each span's
 piece, row and first and last column (32 bytes a span): the shading walks
 the spans' pixels again and keeps those whose last writer is the span's
 piece, so nothing is kept per fragment between the two passes.
