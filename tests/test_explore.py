@@ -84,7 +84,7 @@ def test_unreachable_scheduler_is_one_line(tmp_path, capsys):
     assert err.startswith("gbump explore: error: --scheduler must be a Dask scheduler address") and err.count("\n") == 1
 
 
-def test_every_configuration_field_but_the_rasterizers_is_an_axis():
+def test_every_configuration_field_but_the_rasterizers_and_the_unit_switch_is_an_axis():
     space = full_space(EngineConfig(), min_lights=2)
     assert set(space.axes) == set(EngineConfig.field_docs()) - set(HELD)
     assert space.axes["n_lights"] == list(range(2, 9)) and space.axes["normal_source"] == ["palette", "direct"]
