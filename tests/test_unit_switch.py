@@ -19,6 +19,9 @@ from gbump.hdl.top import fragment_latency
 from gbump.hdl.verilog import MODULE_NAME
 from gbump.model.config import EngineConfig
 from gbump.model.gallery.figures import FIGURE_SCENES, units_on
+from gbump.model.pipeline.prepare import prepare_scene
+from gbump.model.pipeline.render import build_frame, render_frame
+from gbump.model.pipeline.visible import render_visible
 from gbump.model.scene.description import load_scene
 from gbump.model.skip.needs import repack_stream, scene_config
 from gbump.model.spec.fragment import fragment_stage_fixed
@@ -172,3 +175,11 @@ def test_the_smallest_engine_for_a_stream_keeps_the_switch_only_if_a_fragment_us
     assert not reduced.unit_switch
     assert np.array_equal(fragment_stage_fixed(repack_stream(stream, reduced)), fragment_stage_fixed(stream))
 
+
+
+def test_the_visible_render_carries_the_bits_as_the_whole_frame_does():
+    prepared = prepare_scene(load_scene(FIGURE_SCENES / "backlit-bumps.toml"), EngineConfig(unit_switch=True))
+    whole = render_frame(build_frame(prepared, size=(64, 48)), "fixed")
+    assert whole.stats["stage"]["units_switched_off"] > 0
+    for skip in (False, True):
+        assert np.array_equal(render_visible(prepared, (64, 48), skip=skip).image, whole.image)
