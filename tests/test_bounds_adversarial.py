@@ -1,6 +1,6 @@
 """Every bound of docs/numerics.md against the worst case an adversarial search finds.
 
-``tests/adversarial_testing.py`` builds the worst cases the derivation
+``testbench/bench/adversarial.py`` builds the worst cases the derivation
 names and random variations around them. A bound holds if nothing found
 exceeds it, and is tight if the worst found is within 1.5x of it. The fast
 subset runs in ``make test``; ``make verify`` runs the large search over
@@ -10,7 +10,7 @@ bounds are", gives its table).
 
 import pytest
 
-from adversarial_testing import CONFIGS, SHININESS, search_all
+from gbump.testbench.bench.adversarial import CONFIGS, SHININESS, SIZE, search_all
 
 TIGHT = 1.5
 
@@ -31,4 +31,4 @@ def test_default_bounds_hold_and_are_tight_at_shininess_32():
 @pytest.mark.parametrize("shininess", SHININESS)
 @pytest.mark.parametrize("name", sorted(CONFIGS))
 def test_every_bound_holds_and_is_tight(name, shininess):
-    check(name, shininess, size=32)
+    check(name, shininess, size=SIZE)

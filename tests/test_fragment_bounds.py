@@ -64,11 +64,8 @@ GENERATORS = [dict(power_interp=i, power_addressing=a) for i in ("nearest", "lin
 @pytest.mark.parametrize("generator", GENERATORS, ids=lambda g: f"{g['power_interp']}-{g['power_addressing']}")
 @pytest.mark.parametrize("cfg", CONFIGS, ids=lambda c: f"a{c.power_addr_bits}")
 @pytest.mark.parametrize("shininess", [0.0, 0.5, 1.0, 8.0, 32.0, 128.0])
-def test_power_table_stage_within_bound_and_tight(cfg, generator, shininess, request):
+def test_power_table_stage_within_bound_and_tight(cfg, generator, shininess):
     cfg = cfg.replace(**generator)
-    if (cfg.power_addr_bits, cfg.power_interp, cfg.power_addressing, shininess) == (10, "linear", "log", 128.0):
-        # Bound 0.13 LSB, found 0.074: the profile's allowance for the slope over one grid cell.
-        request.applymarker(pytest.mark.xfail(strict=True, reason="bound 1.8x the found 0.074 LSB"))
     table = power_table(cfg, shininess)[None, :]
     x = np.concatenate([np.linspace(0, 1, 100_001), 1 - np.linspace(0, 4, 4001) / cfg.power_entries,
                         np.geomspace(1e-6, 1, 20_001), 1 - np.geomspace(1e-7, 1, 20_001)])
@@ -145,24 +142,48 @@ def aligned_diffuse_stream(cfg, count, rng):
     return FloatFragmentStream(cfg, tri, frag)
 
 
-@pytest.mark.parametrize("normal_bits", [None, 10])
-def test_whole_diffuse_path_nearly_reaches_its_bound(normal_bits):
+def rounding_diffuse_stream(cfg, count, rng):
+    """The worst case of the whole diffuse path: every light slot holds the same light, at
+    any incidence, where the fixed fd errs most; each light's colour half a code below a
+    small code, so that it rounds up and the fixed sum gains half an LSB per light at full
+    intensity while the float sum stays far from saturation; on each triangle every
+    Gouraud code and four texels below 1.0, so that the lit colour's rounding and the
+    texel product's rounding each reach almost half a code the same way."""
+    n, cmax = cfg.n_lights, cfg.color_max
+    normals = unit(rng.normal(size=(400 * count, 3)))
+    normals[:, 2] = np.abs(normals[:, 2])
+    tilt = rng.choice([0.0, 0.1, 0.3, 0.6], (len(normals), 1))
+    lights = unit(normals + rng.normal(size=normals.shape) * tilt)
+    fd = np.clip(np.einsum("ij,ij->i", normals, lights), 0, 1)
+    dot = raw_dot(signed_code(normals, cfg.normal_bits), signed_code(lights, cfg.vector_bits))
+    best = np.argsort(diffuse_intensity(cfg, dot) / cfg.intensity_one - fd)[:count]
+    normals, lights = normals[best], lights[best]
+    codes, texels = cmax + 1, np.array([cmax, cmax - 1, cmax - 2, cmax - 3])
+    per = codes * len(texels)
+    tri = fill("bump_state", np.zeros(count, dtype=float_triangle_dtype(cfg)), light=lights[:, None, :],
+               half=(0.0, 0.0, 1.0), k=1.0, enable=(1 << n) - 1, shininess=1.0)
+    tri["diffuse_color"] = ((rng.integers(1, 4, count) - 0.5 + 1e-6) / cmax)[:, None, None]
+    frag = np.zeros(count * per, dtype=float_fragment_dtype(cfg))
+    frag["triangle"] = np.repeat(np.arange(count), per)
+    frag["normal"] = np.repeat(normals, per, axis=0)
+    frag["gouraud"] = (np.tile(np.arange(codes), count * len(texels)) / cmax)[:, None]
+    frag["texel"] = (np.tile(np.repeat(texels, codes), count) / cmax)[:, None]
+    return FloatFragmentStream(cfg, tri, frag)
+
+
+@pytest.mark.parametrize("normal_bits,reached", [(None, 0.85), (10, 0.75)], ids=["default", "nb10"])
+def test_whole_diffuse_path_nearly_reaches_its_bound(normal_bits, reached):
     cfg = EngineConfig(normal_source="direct", specular_unit=False)
     cfg = cfg if normal_bits is None else cfg.replace(normal_bits=normal_bits)
-    floats = aligned_diffuse_stream(cfg, 2000, np.random.default_rng(5))
-    assert len(floats.fragments) > 50
+    floats = rounding_diffuse_stream(cfg, 300, np.random.default_rng(5))
     fixed = quantize_stream(floats)
     err = np.abs(fragment_stage_fixed(fixed) - fragment_stage_float(floats) * cfg.color_max)
     bound = fragment_error_bound(cfg, 1.0).output_lsb
     assert err.max() <= bound
-    # The stream drives the normal's rounding to its worst case; where that error
-    # dominates the bound (10-bit normals) the bound is nearly reached. The rest of
-    # the gap: a saturated component (in the bound) cannot coexist with a small
-    # diffuse term, and the roundings need not all go one way. With the default's
-    # 13-bit normals the intensity and colour roundings dominate, and those the
-    # stream does not align.
-    if normal_bits == 10:
-        assert err.max() >= 0.65 * bound
+    # The colours' half codes (n of them at full intensity), the lit colour's and the
+    # texel product's roundings line up; what is left is the fd error, which the
+    # bound charges every light at once and which the wider normals make small.
+    assert err.max() >= reached * bound
 
 
 @pytest.mark.parametrize("cfg", CONFIGS, ids=lambda c: f"nb{c.normal_bits}-vb{c.vector_bits}")

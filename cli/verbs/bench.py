@@ -75,13 +75,16 @@ def _simulators(p):
     p.add_argument("--seed", type=int, default=1)
 
 
-# name: (module of testbench/bench, its arguments, whether its run takes the engine configuration)
+# name: (module of testbench/bench, its arguments (None: the module's own), whether its run takes the
+# engine configuration)
 BENCHES = {
     "fragment-stage": ("fragment_stage", _fragment_stage, False),
     "cosim": ("cosim", _cosim, False),
     "render": ("render", _render, False),
     "vectors": ("vectors", _vectors, True),
     "simulators": ("simulators", _simulators, False),
+    "bounds": ("bounds", None, False),
+    "stages": ("stages", None, True),
 }
 
 
@@ -91,7 +94,8 @@ def add_arguments(parser):
     for name, (module, arguments, _) in BENCHES.items():
         doc = importlib.import_module(f"gbump.testbench.bench.{module}").__doc__
         p = benches.add_parser(name, help=doc.splitlines()[0], description=doc.split("\n\n")[0])
-        arguments(p)
+        # A benchmark without arguments here declares its own (``add_arguments``).
+        (arguments or importlib.import_module(f"gbump.testbench.bench.{module}").add_arguments)(p)
         p.add_argument("--json", action="store_true", help="print the report as JSON")
     parser.add_argument("-o", "--out", metavar="DIR",
                         help="output directory: bench.csv, summary.csv, skips.csv, bench.md, bench.json, "

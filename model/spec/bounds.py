@@ -128,13 +128,8 @@ def specular_profile(cfg: EngineConfig, shininess: float, dot_error: float) -> S
                            np.searchsorted(samples, b + dot_error, "left"))
         reach = dot_error + local * 2.0 ** -(cfg.power_weight_frac + 1)
         g = lambda t: np.interp(t, samples, values)  # noqa: E731
-        # sup of g(x + r) - f(x) on [a, b]: at most the monotone bound, and at most the
-        # larger end plus half the interval times the two slopes.
-        slope_g = (np.diff(values) / np.diff(samples)).max() if s else 0.0
-        slope_f = s * np.maximum(a, b) ** (s - 1) if s >= 1 else np.inf
-        lipschitz = 0.5 * (b - a) * (slope_g + slope_f)
-        up = np.minimum(g(b + reach) - f(a), np.maximum(g(a + reach) - f(a), g(b + reach) - f(b)) + lipschitz)
-        down = np.minimum(f(b) - g(a - reach), np.maximum(f(a) - g(a - reach), f(b) - g(b - reach)) + lipschitz)
+        up = _gap(samples, values, s, a, b, reach)
+        down = _gap(samples, values, s, a, b, -reach)
         least_read, most_read = g(a - reach), g(b + reach)
     else:
         reach = dot_error
@@ -151,6 +146,31 @@ def specular_profile(cfg: EngineConfig, shininess: float, dot_error: float) -> S
     rounding = 2.0 ** -(cfg.intensity_frac_bits + 1) if shift > 0 and s != 0 else 0.0
     bound = bound * (1 + _EPS) + rounding + _EPS
     return SpecularProfile(f(a), f(b), np.maximum(least_read - rounding, 0.0), most_read + rounding, bound)
+
+
+def _gap(samples, values, s, a, b, shift):
+    """``sup |g(x + shift) - x**s|`` over x in [a, b] on the side of ``shift``'s sign (g above
+    for shift > 0, below for shift < 0), exactly: g, the linear interpolation of the entries,
+    is linear between samples, so on each piece the difference is convex or concave in x
+    and its largest value sits at a piece's end (a cell's end, or a sample inside it) or
+    where x**s has g's slope. A cell holds at most one sample (the finest step, 2**-16,
+    is wider than a cell, 2**-19)."""
+    sign = 1.0 if np.all(shift >= 0) else -1.0
+    f = lambda t: np.clip(t, 0.0, 1.0) ** s  # noqa: E731
+    h = lambda t: sign * (np.interp(t + shift, samples, values) - f(t))  # noqa: E731
+    slopes = np.concatenate([[0.0], np.diff(values) / np.diff(samples), [0.0]])
+    k = np.searchsorted(samples, a + shift, "right")        # the first sample above the cell's start
+    inside = np.minimum(k, len(samples) - 1)
+    kink = np.where((k < len(samples)) & (samples[inside] < b + shift), samples[inside] - shift, b)
+    best = np.maximum(h(a), h(b))
+    best = np.maximum(best, h(kink))
+    if s not in (0.0, 1.0):
+        # Where x**s has the slope m of the piece (left of the kink: slopes[k], right: slopes[k + 1]).
+        for m, lo, hi in ((slopes[k], a, kink), (slopes[np.minimum(k + 1, len(slopes) - 1)], kink, b)):
+            with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+                x = np.nan_to_num((m / s) ** (1.0 / (s - 1.0)), nan=0.0, posinf=1.0)
+            best = np.maximum(best, h(np.clip(x, lo, hi)))
+    return best
 
 
 def _range_max(values, first, last):

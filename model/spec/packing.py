@@ -18,7 +18,7 @@ from gbump.model.config import EngineConfig
 from gbump.model.errors import GbumpError
 from gbump.model.spec.record_fields import field_axes, leaves, record_width
 
-__all__ = ["words_for", "pack", "unpack", "as_ints", "from_ints"]
+__all__ = ["words_for", "pack", "unpack", "put_bits", "get_bits", "as_ints", "from_ints"]
 
 
 def words_for(width: int) -> int:
@@ -49,11 +49,7 @@ def pack(kind: str, cfg: EngineConfig, records, **columns) -> np.ndarray:
             i = int(np.argmax(bad))
             kind_of = "signed" if leaf.signed else "unsigned"
             raise GbumpError(f"{what} {i}: field {leaf.name} = {int(value[i])} does not fit {leaf.width} {kind_of} bits")
-        bits = (value & ((1 << leaf.width) - 1)).astype(np.uint64)
-        word, shift = divmod(leaf.offset, 32)
-        words[:, word] |= (bits << np.uint64(shift)) & np.uint64(0xFFFF_FFFF)
-        if shift + leaf.width > 32:
-            words[:, word + 1] |= bits >> np.uint64(32 - shift)
+        put_bits(words, value, leaf.offset, leaf.width)
     if words is None:
         raise GbumpError(f"{what}: the configuration gives this record no fields")
     return words.astype(np.uint32)
@@ -72,15 +68,32 @@ def unpack(kind: str, cfg: EngineConfig, words) -> dict:
     words = _rows(np.asarray(words, dtype=np.uint64))
     out = {name: np.zeros((len(words),) + axes, dtype=np.int64) for name, axes in field_axes(kind, cfg).items()}
     for leaf in leaves(kind, cfg):
-        word, shift = divmod(leaf.offset, 32)
-        bits = words[:, word] >> np.uint64(shift)
-        if shift + leaf.width > 32:
-            bits |= words[:, word + 1] << np.uint64(32 - shift)
-        value = (bits & np.uint64((1 << leaf.width) - 1)).astype(np.int64)
-        if leaf.signed:
-            value = np.where(value >> (leaf.width - 1), value - (1 << leaf.width), value)
-        out[leaf.field][(slice(None),) + leaf.index] = value
+        out[leaf.field][(slice(None),) + leaf.index] = get_bits(words, leaf.offset, leaf.width, leaf.signed)
     return out
+
+
+def put_bits(words, value, offset: int, width: int) -> None:
+    """OR the low ``width`` bits of each ``value`` (int64, two's complement) into bits
+    ``offset``.. of each row of ``words`` ((N, words) uint64 holding 32-bit words)."""
+    bits = (np.asarray(value, dtype=np.int64) & ((1 << width) - 1)).astype(np.uint64)
+    for word in range(offset // 32, (offset + width - 1) // 32 + 1):
+        shift = word * 32 - offset   # where this word's bit 0 sits in the value
+        part = bits >> np.uint64(shift) if shift >= 0 else bits << np.uint64(-shift)
+        words[:, word] |= part & np.uint64(0xFFFF_FFFF)
+
+
+def get_bits(words, offset: int, width: int, signed: bool = False) -> np.ndarray:
+    """Bits ``offset``.. (``width`` of them, at most 63) of each row of ``words`` as int64,
+    sign-extended if ``signed``."""
+    words = np.asarray(words, dtype=np.uint64)
+    bits = np.zeros(len(words), dtype=np.uint64)
+    for word in range(offset // 32, (offset + width - 1) // 32 + 1):
+        shift = word * 32 - offset
+        bits |= words[:, word] << np.uint64(shift) if shift >= 0 else words[:, word] >> np.uint64(-shift)
+    value = (bits & np.uint64((1 << width) - 1)).astype(np.int64)
+    if signed:
+        value = np.where(value >> (width - 1), value - (1 << width), value)
+    return value
 
 
 def _rows(words):

@@ -34,7 +34,8 @@ from gbump.testbench import children
 from gbump.testbench.simulation.ports import PortMap
 from gbump.testbench.tools import tool
 
-__all__ = ["Build", "build", "cache_root", "header_text", "cpp_name", "BuildError"]
+__all__ = ["Build", "build", "compile_library", "cache_root", "header_text", "cpp_name", "BuildError", "LIBRARY",
+           "FLAGS", "CFLAGS", "verilator_version"]
 
 HARNESS = Path(__file__).with_name("harness.cpp")
 LIBRARY = "libgbump_cosim.so"
@@ -164,29 +165,42 @@ def _build(cfg: EngineConfig, generate, log) -> Build:
                  " ".join(FLAGS + (CFLAGS,)).encode()):
         digest.update(hashlib.sha256(part).digest())
     directory = cache_root() / f"{cfg.digest()}-{digest.hexdigest()[:12]}-{verilator_version()}"
+    files = {**sources, "gbump_ports.h": header, "harness.cpp": HARNESS.read_bytes()}
+    message = (f"gbump: compiling the Verilator engine for configuration {cfg.digest()} "
+               f"(once; cached in {directory})")
+    seconds, cached = compile_library(directory, files, ports.top, {"config": cfg.digest()}, message, log)
+    return Build(directory, directory / LIBRARY, ports, seconds, cached)
+
+
+def compile_library(directory: Path, files: dict, top: str, record: dict, message: str, log=None,
+                    flags=()) -> tuple[float, bool]:
+    """Compile ``files`` (name: bytes; the Verilog and the harness among them) into
+    ``directory/LIBRARY`` once: ``(seconds the build took, whether it was there already)``.
+
+    Builds of one directory are serialized by a file lock; ``message`` is printed (to
+    ``log``, default stderr) when a build starts; ``record`` goes into ``build.json``;
+    ``flags`` are added to Verilator's command line.
+    """
     directory.parent.mkdir(parents=True, exist_ok=True)
     with open(directory.parent / f"{directory.name}.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if (directory / LIBRARY).exists():
-            record = json.loads((directory / "build.json").read_text())
-            return Build(directory, directory / LIBRARY, ports, record["seconds"], True)
-        print(f"gbump: compiling the Verilator engine for configuration {cfg.digest()} "
-              f"(once; cached in {directory})", file=log or sys.stderr)
-        return _compile(cfg, directory, sources, header, ports)
+            return json.loads((directory / "build.json").read_text())["seconds"], True
+        print(message, file=log or sys.stderr)
+        return _compile(directory, files, top, record, tuple(flags)), False
 
 
 @shown("Verilator build")
-def _compile(cfg, directory: Path, sources: dict, header: bytes, ports: PortMap) -> Build:
+def _compile(directory: Path, files: dict, top: str, record: dict, flags: tuple) -> float:
     start = time.perf_counter()
     work = Path(tempfile.mkdtemp(prefix=directory.name + ".", dir=directory.parent))
     try:
-        for name, text in sources.items():
+        for name, text in files.items():
             (work / name).write_bytes(text)
-        (work / "gbump_ports.h").write_bytes(header)
-        shutil.copy(HARNESS, work / "harness.cpp")
-        command = [tool("verilator-cli"), *FLAGS, "-j", str(os.cpu_count() or 1), "--top-module", ports.top,
+        sources = sorted(name for name in files if name.endswith((".v", ".cpp")))
+        command = [tool("verilator-cli"), *FLAGS, "-j", str(os.cpu_count() or 1), "--top-module", top,
                    "--Mdir", "obj", "-CFLAGS", f"{CFLAGS} -I{work}", "-LDFLAGS", "-shared",
-                   "-o", LIBRARY, VERILOG, "harness.cpp"]
+                   *flags, "-o", LIBRARY, *sources]
         done = children.run(command, cwd=work)
         (work / "build.log").write_text(done.stdout + done.stderr)
         if done.returncode != 0:
@@ -195,7 +209,7 @@ def _compile(cfg, directory: Path, sources: dict, header: bytes, ports: PortMap)
         shutil.move(str(work / "obj" / LIBRARY), work / LIBRARY)
         shutil.rmtree(work / "obj")
         seconds = time.perf_counter() - start
-        (work / "build.json").write_text(json.dumps({"seconds": seconds, "config": cfg.digest(),
+        (work / "build.json").write_text(json.dumps({"seconds": seconds, **record,
                                                      "verilator": verilator_version()}))
         if directory.exists():
             shutil.rmtree(directory)
@@ -204,4 +218,4 @@ def _compile(cfg, directory: Path, sources: dict, header: bytes, ports: PortMap)
         if work.exists() and not (work / "build.log").exists():
             shutil.rmtree(work, ignore_errors=True)
         raise
-    return Build(directory, directory / LIBRARY, ports, seconds, False)
+    return seconds

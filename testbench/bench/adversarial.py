@@ -1,5 +1,8 @@
 """An adversarial search for the worst errors of the fixed fragment stage against the float one.
 
+``tests/test_bounds_adversarial.py`` holds every bound to what it finds, and
+``gbump bench bounds`` (``testbench/bench/bounds.py``) prints the table.
+
 Each search builds the inputs that the bound's derivation says are worst
 (docs/numerics.md, "How tight the bounds are") and many random variations
 around them, runs the model's stage functions or the whole stage, and
@@ -34,7 +37,7 @@ from gbump.model.spec.quantize import quantize_stream
 from gbump.model.spec.records import FloatFragmentStream, float_fragment_dtype, float_triangle_dtype
 from gbump.testbench.simulation.stimulus import unit
 
-__all__ = ["CONFIGS", "SHININESS", "dot_search", "specular_search", "output_search", "search_all"]
+__all__ = ["CONFIGS", "SHININESS", "SIZE", "dot_search", "specular_search", "output_search", "search_all"]
 
 # The configurations and shininess values of the search (make verify runs them all).
 CONFIGS = {
@@ -47,6 +50,7 @@ CONFIGS = {
     "classic": EngineConfig(pipeline_order="texture-blend", normal_bits=12, power_addr_bits=9),
 }
 SHININESS = [0.5, 1.0, 8.0, 32.0, 128.0, 1024.0]
+SIZE = 32   # the search of make verify and of gbump bench bounds
 
 
 def _error(cfg, normals):
@@ -245,19 +249,3 @@ def search_all(cfg: EngineConfig, shininess: float, lights, size: int, seed: int
         bound = fragment_error_bound(direct.replace(n_lights=max(n, direct.n_lights)), shininess, n).output_lsb
         rows[f"output_{n}"] = (output_search(direct.replace(n_lights=n), shininess, n, size, rng), bound)
     return rows
-
-
-def main(size: int = 4) -> None:
-    """Print the bound-against-found table of docs/numerics.md: ``python tests/adversarial_testing.py``."""
-    print("| configuration | s | quantity | found | bound | bound / found |")
-    print("|---|---|---|---|---|---|")
-    for name, cfg in CONFIGS.items():
-        for shininess in SHININESS:
-            for quantity, (found, bound) in search_all(cfg, shininess, (1, 4), size).items():
-                scale = 1 if quantity.startswith("output") else 255
-                print(f"| {name} | {shininess:g} | {quantity} | {found * scale:.2f} | {bound * scale:.2f} "
-                      f"| {bound / max(found, 1e-12):.2f} |", flush=True)
-
-
-if __name__ == "__main__":
-    main()
