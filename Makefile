@@ -36,9 +36,10 @@ test: $(STAMP)
 
 # The long checks (minutes): the exported vectors and the cocotb kit (the 64x64
 # teapot's tb.v with 30 % stalls in Icarus and Verilator --binary, the default
-# frame of torus-spheres through cocotb on Icarus, and the kit on Verilator), and
-# the adversarial search of every bound over every configuration and shininess
-# of tests/test_bounds_adversarial.py.
+# frame of torus-spheres through cocotb on Icarus, and the kit on Verilator), the
+# adversarial search of every bound over every configuration and shininess
+# of tests/test_bounds_adversarial.py, and the exhaustive stage checks through
+# Verilator of tests/test_stage_exhaustive.py (docs/verification.md).
 verify: $(STAMP)
 	GBUMP_VERIFY=1 $(BIN)/python -m pytest -q tests/test_verify_exports.py tests/test_cocotb_kit.py
 	$(BIN)/python -m pytest -n 2 -q -m verify

@@ -200,25 +200,35 @@ def _convex(columns, one):
     return {**columns, "w1": w1, "w2": one - w0 - w1}
 
 
-def stimulus(check: StageCheck, random: int, rng, limit: int = EXHAUSTIVE_BITS) -> tuple[dict, str]:
-    """The input columns of ``check`` and how they were chosen (``exhaustive`` or ``corners + random``)."""
+def stimulus(check: StageCheck, random: int, rng, limit: int = EXHAUSTIVE_BITS, chunk: int = 1 << 21):
+    """How ``check`` is driven (``exhaustive`` or ``corners + random``) and its input columns,
+    ``chunk`` vectors at a time (a generator: the whole set of 2**24 would take gigabytes)."""
     if check.exhaustive(limit):
-        # Every combination: the mixed-radix digits of 0 .. combinations - 1.
-        index = np.arange(check.combinations, dtype=np.int64)
+        return "exhaustive", _enumerated(check, chunk)
+    return "corners + random", _cornered(check, random, rng, chunk)
+
+
+def _enumerated(check, chunk):
+    """Every combination: the mixed-radix digits of 0 .. combinations - 1."""
+    for start in range(0, check.combinations, chunk):
+        index = np.arange(start, min(start + chunk, check.combinations), dtype=np.int64)
         columns = {}
         for i in check.inputs:
             columns[i.name] = i.low + index % i.size
-            index //= i.size
-        return columns, "exhaustive"
+            index = index // i.size
+        yield columns
+
+
+def _cornered(check, random, rng, chunk):
     # The richest corners whose every combination stays within a few million vectors.
     level = next((k for k in (2, 1) if math.prod(len(i.corners(k)) for i in check.inputs) <= CORNERS), 0)
     grid = [i.corners(level) for i in check.inputs]
     corners = np.array(list(itertools.product(*grid)), dtype=np.int64).reshape(-1, len(grid))
-    columns = {i.name: np.concatenate([corners[:, k], rng.integers(i.low, i.high + 1, random)])
-               for k, i in enumerate(check.inputs)}
-    if check.constrain is not None:
-        columns = check.constrain(columns)
-    return columns, "corners + random"
+    parts = [{i.name: corners[:, k] for k, i in enumerate(check.inputs)}]
+    parts += ({i.name: rng.integers(i.low, i.high + 1, min(chunk, random - start)) for i in check.inputs}
+              for start in range(0, random, chunk))
+    for columns in parts:
+        yield columns if check.constrain is None else check.constrain(columns)
 
 
 @dataclass
@@ -262,18 +272,21 @@ def run_checks(cfg: EngineConfig, random: int = RANDOM, seed: int = 0, limit: in
         if only is not None and not only(c):
             continue
         start = time.perf_counter()
-        columns, how = stimulus(c, random, rng, limit)
-        got = circuit({f"{k}_{name}": v for name, v in columns.items()})
-        expected = c.model(columns)
-        bad = np.zeros(len(next(iter(columns.values()))), dtype=bool)
-        for name, value in expected.items():
-            bad |= got[f"{k}_{name}"] != np.asarray(value, dtype=np.int64)
-        first = None
-        if bad.any():
-            i = int(np.argmax(bad))
-            first = {"inputs": {n: int(v[i]) for n, v in columns.items()},
-                     "rtl": {n: int(got[f"{k}_{n}"][i]) for n in expected},
-                     "model": {n: int(np.asarray(v)[i]) for n, v in expected.items()}}
-        results.append(CheckResult(c.name, c.label, c.bits, how, len(bad), int(bad.sum()),
+        how, chunks = stimulus(c, random, rng, limit)
+        vectors, mismatches, first = 0, 0, None
+        for columns in chunks:
+            got = circuit({f"{k}_{name}": v for name, v in columns.items()})
+            expected = c.model(columns)
+            bad = np.zeros(len(next(iter(columns.values()))), dtype=bool)
+            for name, value in expected.items():
+                bad |= got[f"{k}_{name}"] != np.asarray(value, dtype=np.int64)
+            if first is None and bad.any():
+                i = int(np.argmax(bad))
+                first = {"inputs": {n: int(v[i]) for n, v in columns.items()},
+                         "rtl": {n: int(got[f"{k}_{n}"][i]) for n in expected},
+                         "model": {n: int(np.asarray(v)[i]) for n, v in expected.items()}}
+            vectors += len(bad)
+            mismatches += int(bad.sum())
+        results.append(CheckResult(c.name, c.label, c.bits, how, vectors, mismatches,
                                    time.perf_counter() - start, first))
     return results, circuit.seconds
