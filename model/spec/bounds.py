@@ -11,6 +11,7 @@ H, colours and k in [0, 1]; the fixed stage gets their quantizations
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import asdict, dataclass
 from typing import NamedTuple
@@ -90,16 +91,45 @@ _BINS = 1 << 10   # intervals of fs on which the profile is handed to the sum
 
 class SpecularProfile(NamedTuple):
     """Per interval [a, b] of a fine grid of the float B·H: the float fs there lies in
-    [least, most], the fixed fs in [least_fixed, most_fixed], and ``|fs_q - fs| <= bound``."""
+    [least, most], the fixed fs in [least_fixed, most_fixed], ``fs_q - fs <= up`` and
+    ``fs - fs_q <= down``."""
 
     least: np.ndarray
     most: np.ndarray
     least_fixed: np.ndarray
     most_fixed: np.ndarray
-    bound: np.ndarray
+    up: np.ndarray
+    down: np.ndarray
+    # The same errors as functions of the fixed fs: per cell of the grid (interpolation), or per
+    # entry (the nearest entry: the fixed fs is one of the entries, least = most).
+    fixed: tuple = ()
+
+    @property
+    def bound(self) -> np.ndarray:
+        """``|fs_q - fs|`` at most."""
+        return np.maximum(self.up, self.down)
+
+
+# What the profile depends on: the widths of the dot product and the power generator.
+_PROFILE_FIELDS = ("normal_bits", "vector_bits", "intensity_frac_bits", "power_addr_bits", "power_data_bits",
+                   "power_interp", "power_addressing", "power_weight_bits")
 
 
 def specular_profile(cfg: EngineConfig, shininess: float, dot_error: float) -> SpecularProfile:
+    """The power-table read's error against the float fs, as a function of fs (read-only arrays,
+    computed once per generator, shininess and dot error: a few seconds each)."""
+    return _profile(tuple(getattr(cfg, name) for name in _PROFILE_FIELDS), float(shininess), float(dot_error))
+
+
+@functools.lru_cache(maxsize=16)
+def _profile(fields, shininess, dot_error) -> SpecularProfile:
+    profile = _specular_profile(EngineConfig(**dict(zip(_PROFILE_FIELDS, fields))), shininess, dot_error)
+    for array in (*profile[:-1], *profile.fixed):
+        array.setflags(write=False)
+    return profile
+
+
+def _specular_profile(cfg: EngineConfig, shininess: float, dot_error: float) -> SpecularProfile:
     """The power-table read's error against the float fs, as a function of fs.
 
     Returns a :class:`SpecularProfile`: on each interval [a, b] of a fine
@@ -131,6 +161,7 @@ def specular_profile(cfg: EngineConfig, shininess: float, dot_error: float) -> S
         up = _gap(samples, values, s, a, b, reach)
         down = _gap(samples, values, s, a, b, -reach)
         least_read, most_read = g(a - reach), g(b + reach)
+        per_entry = None
     else:
         reach = dot_error
         # The nearest sample: a step function that steps at the midpoints between samples.
@@ -141,11 +172,15 @@ def specular_profile(cfg: EngineConfig, shininess: float, dot_error: float) -> S
         up = values[top] - f(np.maximum(a, mids[top] - reach))
         down = f(np.minimum(b, mids[bottom + 1] + reach)) - values[bottom]
         least_read, most_read = values[bottom], values[top]
-    bound = np.maximum(np.maximum(up, down), 0.0)
+        # Entry k is read for float x within ``reach`` of its step [mids[k], mids[k + 1]).
+        per_entry = (values, values, values - f(mids[:-1] - reach), f(mids[1:] + reach) - values)
     shift = cfg.power_data_bits - 1 + cfg.power_weight_frac - cfg.intensity_frac_bits
     rounding = 2.0 ** -(cfg.intensity_frac_bits + 1) if shift > 0 and s != 0 else 0.0
-    bound = bound * (1 + _EPS) + rounding + _EPS
-    return SpecularProfile(f(a), f(b), np.maximum(least_read - rounding, 0.0), most_read + rounding, bound)
+    widen = lambda e: np.maximum(e, 0.0) * (1 + _EPS) + rounding + _EPS  # noqa: E731
+    least_fixed, most_fixed, up, down = np.maximum(least_read - rounding, 0.0), most_read + rounding, widen(up), widen(down)
+    fixed = (least_fixed, most_fixed, up, down) if per_entry is None else (
+        per_entry[0], per_entry[1], widen(per_entry[2]), widen(per_entry[3]))
+    return SpecularProfile(f(a), f(b), least_fixed, most_fixed, up, down, fixed)
 
 
 def _gap(samples, values, s, a, b, shift):
@@ -227,16 +262,21 @@ def _sum_error(kinds, color_error):
     return lambda budget: float((lambdas[:, 0] * budget + dual).min()) if kinds else 0.0
 
 
-def _saturating_sum_error(floats, fixeds, color_error):
-    """The error of ``min(Σ, 1)`` for lights whose errors are given on the float side and on the fixed side.
+def _saturating_sum_error(kinds, color_error):
+    """The error of ``min(Σ, 1)``: ``kinds(side, sign)`` lists the lights' errors of one sign
+    (``"up"``: fixed above float, ``"down"``) as step functions of the intensity of one side.
 
-    With S the float sum and S' the fixed one: if both are at most 1.0, the
-    error is at most either side's bound for budget 1. If only S' exceeds 1.0,
-    the error ε = 1 - S is at most the float side's bound for the budget
-    S = 1 - ε, so ε is at most the crossing of ε and that bound (bisection);
-    the same on the other side. Both above 1.0: no error.
+    With S the float sum and S' the fixed one: if both are at most 1.0, an
+    error up (S' > S) is at most the bound of either side for budget 1, the
+    fixed side's the tighter where a light's fixed fs runs far above its float
+    one (a coarse table at high shininess: the fixed sum fills first), and an
+    error down the same. If only S' exceeds 1.0, the error ε = 1 - S is at most
+    S' - S, an error up under the float budget S = 1 - ε, so ε is at most the
+    crossing of ε and that bound (bisection); only S above 1.0: the same with
+    errors down under the fixed budget. Both above 1.0: no error.
     """
-    sides = [_sum_error(kinds, color_error) for kinds in (floats, fixeds)]
+    bounds = {(side, sign): _sum_error(kinds(side, sign), color_error)
+              for side in ("float", "fixed") for sign in ("up", "down")}
 
     def crossing(bound):
         lo, hi = 0.0, min(bound(1.0), 1.0)
@@ -245,7 +285,8 @@ def _saturating_sum_error(floats, fixeds, color_error):
             lo, hi = (mid, hi) if mid < bound(1.0 - mid) else (lo, mid)
         return hi
 
-    return min(1.0, max(min(side(1.0) for side in sides), *(crossing(side) for side in sides)))
+    within = max(min(bounds["float", sign](1.0), bounds["fixed", sign](1.0)) for sign in ("up", "down"))
+    return min(1.0, max(within, crossing(bounds["float", "up"]), crossing(bounds["fixed", "down"])))
 
 
 def _constant(error):
@@ -286,14 +327,18 @@ def fragment_error_bound(cfg: EngineConfig, shininess: float, lights: int | None
     specular_term = (specular + k_error) * (1 + half_color) + half_color if cfg.specular_unit else 0.0
 
     def coupled(diffuse_lights, specular_lights):
-        # Outside saturation the float sum stays under 1.0, or the fixed one
-        # does: each side's intensities bound the errors on that side.
-        sides = []
-        for floor, top in ((profile.least, profile.most), (profile.least_fixed, profile.most_fixed)):
-            kinds = [_constant(diffuse + k_error)] * diffuse_lights
-            kinds += [_envelope(floor, top, region + k_error)] * specular_lights
-            sides.append(kinds)
-        return _saturating_sum_error(*sides, half_color)
+        # Each light's error of one sign as a function of one side's intensity.
+        least, most, up, down = profile.fixed
+        sides = {("float", "up"): (profile.least, profile.most, profile.up),
+                 ("float", "down"): (profile.least, profile.most, profile.down),
+                 ("fixed", "up"): (least, most, up), ("fixed", "down"): (least, most, down)}
+
+        def kinds(side, sign):
+            lo, hi, error = sides[side, sign]
+            errors = _envelope(lo, hi, error + k_error)
+            return [_constant(diffuse + k_error)] * diffuse_lights + [errors] * specular_lights
+
+        return _saturating_sum_error(kinds, half_color)
 
     n_d, n_s = n * cfg.diffuse_unit, n * cfg.specular_unit
     if cfg.pipeline_order == "diffuse-texture-specular":

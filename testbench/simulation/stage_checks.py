@@ -153,6 +153,10 @@ def stage_checks(cfg: EngineConfig) -> list[StageCheck]:
         lambda x: {"out": stages.modulate_k(cfg, x["i"], stages.saturate_k(cfg, x["k"]))},
         lambda c: {"out": model.modulate_k(cfg, c["i"], c["k"])}))
     checks.append(StageCheck(
+        "switch_off", (Input("i", cfg.intensity_bits), Input("off", 1)),
+        lambda x: {"out": stages.switch_off(x["i"], x["off"])},
+        lambda c: {"out": model.switch_off(c["i"], c["off"] == 1)}))
+    checks.append(StageCheck(
         "mul_unorm", (Input("a", cb), Input("b", cb)), lambda x: {"p": stages.mul_unorm(x["a"], x["b"], cb)[:cb]},
         lambda c: {"p": fixedpoint.mul_unorm(c["a"], c["b"], cb)}))
     for order in ("diffuse-texture-specular", "texture-blend"):
