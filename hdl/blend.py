@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from functools import cache
 
-from amaranth.hdl import Cat, Fragment, Module, Mux, Signal, signed, unsigned
+from amaranth.hdl import Cat, Fragment, Module, Mux, ResetSignal, Signal, signed, unsigned
 from amaranth.lib import data, stream, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -28,8 +28,8 @@ def blend_latency(cfg) -> int:
 class BlendingUnit(wiring.Component):
     """The diffuse and specular blending units of section 4, sharing one pipeline.
 
-    Each op (one light of one fragment) flows through six register stages,
-    seven with interpolated vectors (:func:`blend_latency`):
+    Each op (one light of one fragment) flows through five register stages,
+    six with interpolated vectors (:func:`blend_latency`):
 
     0. (interpolated vectors only) each interpolated L or H from its three
        vertex vectors and the fragment's weights, nine products per vector;
@@ -41,10 +41,10 @@ class BlendingUnit(wiring.Component):
        modulation by k (0 for a unit the fragment switches off, ``unit_switch``);
     4. multiplication by the light's colour and accumulation, diffuse and
        specular apart; ``first`` restarts the sums;
-    5. the sums onto the Gouraud colour (first half of ``combine_fixed``);
-    6. texture modulation, specular sum and final saturation (second half).
+    5. ``combine_fixed``: the sums onto the Gouraud colour, texture modulation,
+       the specular sum and the final saturation.
 
-    Stages 5 and 6 see only each fragment's ``last`` op. The whole pipeline
+    Stage 5 sees only each fragment's ``last`` op. The whole pipeline
     advances together, whenever the output register is free or being read;
     that keeps the power table's read register and the accumulators in step
     with the ops. Only the units the configuration has are elaborated.
@@ -118,11 +118,18 @@ class BlendingUnit(wiring.Component):
 
         def register(name, fields, values):
             # A pipeline register: every field loads on `advance`, and only then.
-            reg = Signal(data.StructLayout(fields), name=name)
+            reg = Signal(data.StructLayout(fields), name=name, reset_less=True)
             with m.If(advance):
                 m.d.sync += [reg[key].eq(value) for key, value in values.items()]
+            clear_valid(reg)
             registers.append(reg)
             return reg
+
+        def clear_valid(reg):
+            # Only `valid` is reset: the data under a clear `valid` is never read, and a
+            # reset-free data flip-flop saves the reset gate in front of each bit.
+            with m.If(ResetSignal()):
+                m.d.sync += reg.valid.eq(0)
 
         def carry(reg):
             return {key: reg[key] for key in carried}
@@ -172,7 +179,7 @@ class BlendingUnit(wiring.Component):
 
         # Stage 4 holds the running sums; its `valid` marks them final (the fragment's last light added).
         s4 = Signal(data.StructLayout({"valid": 1, "gouraud": rgb, "texel": rgb,
-                                       **{f"{unit}_sum": sums for unit in units}}), name="sums")
+                                       **{f"{unit}_sum": sums for unit in units}}), name="sums", reset_less=True)
         registers.append(s4)
         with m.If(advance):
             m.d.sync += [s4.valid.eq(s3.valid & s3.last), s4.gouraud.eq(s3.gouraud), s4.texel.eq(s3.texel)]
@@ -182,18 +189,16 @@ class BlendingUnit(wiring.Component):
                         acc = s4[f"{unit}_sum"][c]
                         term = s3[f"{unit}_modulated"] * s3[f"{unit}_color"][c]
                         m.d.sync += acc.eq(Mux(s3.first, 0, acc) + term)
+        clear_valid(s4)
 
-        kept = {"specular_sum": sums} if "specular" in units else {}
-        s5 = register("lit", {"valid": 1, "lit": rgb, "texel": rgb, **kept}, {
-            "valid": s4.valid, "texel": s4.texel, **{key: s4[key] for key in kept},
-            "lit": Cat(stages.lit_colour(cfg, s4.gouraud[c], sum_of(s4, "diffuse", c), sum_of(s4, "specular", c))
-                       for c in range(3)),
-        })
-
+        # The last stage: both halves of ``combine_fixed`` in one, the sums onto the Gouraud
+        # colour, the texture modulation and the specular sum: one colour-wide multiplier between
+        # adders, about as deep as stage 1's dot product (a wider multiplier and two adders).
         with m.If(advance):
-            m.d.sync += self.color.valid.eq(s5.valid)
+            m.d.sync += self.color.valid.eq(s4.valid)
             for c, name in enumerate(("r", "g", "b")):
-                colour = stages.final_colour(cfg, s5.lit[c], s5.texel[c], sum_of(s5, "specular", c))
+                lit = stages.lit_colour(cfg, s4.gouraud[c], sum_of(s4, "diffuse", c), sum_of(s4, "specular", c))
+                colour = stages.final_colour(cfg, lit, s4.texel[c], sum_of(s4, "specular", c))
                 m.d.sync += self.color.p[name].eq(colour)
 
         registers.append(self.color)

@@ -59,9 +59,11 @@ class LightLoop(wiring.Component):
         m = Module()
         cfg = self._cfg
         n = cfg.n_lights
-        bump = Signal(state_layout(cfg))
+        # The bump state and the fragment's fields need no reset: they are read only
+        # under `held`, which is reset (a reset-free flip-flop saves a gate per bit).
+        bump = Signal(state_layout(cfg), reset_less=True)
         # The fragment's fields that each of its ops repeats: normal, colours, weights.
-        kept = {name: Signal(field.shape, name=name)
+        kept = {name: Signal(field.shape, name=name, reset_less=True)
                 for name, field in normal_fragment_layout(cfg) if name != "first"}
         remaining = Signal(n)
         first_op = Signal()
