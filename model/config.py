@@ -44,7 +44,7 @@ _DEFAULTS = {
     "palette_index_bits": 8,
     "normal_bits": 14,
     "vector_bits": 14,
-    "intensity_frac_bits": 10,
+    "intensity_frac_bits": 9,
     "power_addr_bits": 8,
     "power_data_bits": 10,
     "power_interp": "linear",
