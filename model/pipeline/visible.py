@@ -168,7 +168,8 @@ def _shade(scan, stream, rank, dda, stage, image, owner, zbuf, batch, kept):
     image[pix] = colors
     shaded = np.bincount(triangle, minlength=len(stream.triangles))
     if not kept:
-        colors, pix = colors[:0], pix[:0]
+        # New empty arrays: a slice would keep the part's colours and pixels alive (14 bytes a fragment).
+        colors, pix = np.zeros((0, 3), colors.dtype), np.zeros(0, pix.dtype)
     return colors, pix, shaded, (made - start, time.perf_counter() - made)
 
 
