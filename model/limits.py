@@ -20,11 +20,14 @@ MAX_FRAME_SIDE = 16384          # pixels, either side of a frame
 MAX_MAP_SIDE = 4096             # texels, either side of a procedural bump map (its ``size``)
 
 _BASE = 200 << 20               # the interpreter, NumPy, OpenImageIO and the scene's own tables
-# bench-torus at 4096² and 8192² (0.97 and 2.19 GB peak): 24.3 bytes per pixel (depth, last
-# writer and image buffers, each stream fragment's span and column) over 0.56 GB, which is the
-# process and one batch's working set on each of two threads: at most 384 MiB, and no more than
-# a frame's worth of candidate pixels in a smaller frame (192 bytes each).
-_FRAME_BYTES_PER_PIXEL = 25
+# The visible render (model/pipeline/visible.py): depth, last-writer and image buffers (4 + 4 + 6
+# bytes a pixel) and each batch's spans (32 bytes a span, 0.3 bytes a pixel on bench-torus at
+# 16384²; nothing kept per fragment); then the image written (its 6 bytes a pixel, the 8-bit
+# copy, the copy read back and the encoder's), the peak at large sizes: 18 bytes a pixel; and one
+# shading part's working set on each of two threads, at most 384 MiB, no more than a frame's
+# worth of candidate pixels in a small frame (192 bytes each). Measured on bench-torus: 4096²
+# 0.67 GB, 8192² 1.56 GB, 16384² 5.36 GB.
+_FRAME_BYTES_PER_PIXEL = 18
 _FRAME_BATCH = 384 << 20
 _BATCH_BYTES_PER_PIXEL = 192
 # A sphere of 256x256 and 512x512 segments: 644 bytes per triangle (geometry, bump frames, set-up).

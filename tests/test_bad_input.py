@@ -81,8 +81,6 @@ CASES = [
     Case("explore -o a file", ["explore", "-o", "{tmp}/old.png"], 2, ("old.png", "is a file, not a folder")),
     Case("gates sweep --out a file", ["gates", "--sweep", "paper", "--out", "{tmp}/old.png"], 2, ("old.png", "is a file")),
     # Sizes: refused up front, naming the limit and the memory.
-    Case("frame over the memory limit", ["render", "torus-spheres", "--size", "16384x16384"], 2,
-         ("--size", "16384x16384", "GiB", "memory limit")),
     Case("frame side over 16384", ["render", "torus-spheres", "--size", "20000x10"], 2, ("--size", "16384")),
     Case("frame size not WxH", ["render", "torus-spheres", "--size", "big"], 2, ("--size", "'big'")),
     Case("frame size zero", ["cosim", "torus-spheres", "--size", "0x10"], 2, ("--size", "0x10")),
@@ -316,6 +314,18 @@ def test_a_damaged_image_gives_one_line_and_no_libpng_chatter(tmp_path, capfd):
     err = capfd.readouterr().err   # the process's own stderr: what libpng would print lands here
     assert code == 2
     assert len(err.splitlines()) == 1 and "t.png" in err, err
+
+
+def test_a_frame_over_the_memory_limit_is_refused_up_front(monkeypatch, capsys):
+    from gbump.model import limits
+
+    # Every side up to 16384 fits the limit now (docs/scenes.md); a lower limit shows the refusal.
+    assert limits.frame_memory(16384, 16384) <= limits.MEMORY_LIMIT
+    monkeypatch.setattr(limits, "MEMORY_LIMIT", limits.frame_memory(16384, 16384) - 1)
+    code, err = run_case(["render", "torus-spheres", "--size", "16384x16384"], capsys)
+    assert code == 2 and len(err.splitlines()) == 1, err
+    for word in ("--size", "16384x16384", "GiB", "memory limit"):
+        assert word in err, err
 
 
 def test_an_image_file_too_large_is_refused_from_its_header():
