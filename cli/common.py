@@ -8,7 +8,7 @@ import sys
 
 from gbump.model.config import EngineConfig
 from gbump.model.errors import GbumpError
-from gbump.model.limits import check_frame
+from gbump.model.limits import check_frame, check_stream
 from gbump.model.presets import PRESETS, preset_config
 
 __all__ = ["add_config_option", "config_from_args", "add_jobs_option", "apply_jobs", "add_executor_options",
@@ -59,17 +59,22 @@ def add_executor_options(parser: argparse.ArgumentParser, jobs_help: str) -> Non
                              "local processes; needs the 'cluster' extra (docs/explore.md)")
 
 
-def parse_size(text: str) -> tuple[int, int]:
-    """``WxH`` to (width, height), for argparse's ``type=``."""
+def parse_size(text: str, check=check_frame) -> tuple[int, int]:
+    """``WxH`` to (width, height), for argparse's ``type=``; ``check`` refuses a size too large."""
     try:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"size must be WxH, like 640x480, not {text!r}") from None
     try:
-        check_frame(w, h)
+        check(w, h)
     except GbumpError as e:
         raise argparse.ArgumentTypeError(str(e)) from None
     return w, h
+
+
+def parse_stream_size(text: str) -> tuple[int, int]:
+    """``WxH`` of a frame whose whole fragment stream is kept (co-simulation, vector export)."""
+    return parse_size(text, check_stream)
 
 
 def progress_display(args):

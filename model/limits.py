@@ -13,7 +13,7 @@ from __future__ import annotations
 from gbump.model.errors import GbumpError
 
 __all__ = ["MEMORY_LIMIT", "MAX_FRAME_SIDE", "MAX_MAP_SIDE", "frame_memory", "mesh_memory", "map_memory",
-           "image_memory", "check_frame", "check_mesh", "check_map", "check_image", "gib"]
+           "image_memory", "stream_memory", "check_frame", "check_stream", "check_mesh", "check_map", "check_image", "gib"]
 
 MEMORY_LIMIT = 6 << 30          # bytes one command may plan to hold (a third of a 24 GiB machine's share)
 MAX_FRAME_SIDE = 16384          # pixels, either side of a frame
@@ -30,6 +30,11 @@ _BASE = 200 << 20               # the interpreter, NumPy, OpenImageIO and the sc
 _FRAME_BYTES_PER_PIXEL = 18
 _FRAME_BATCH = 384 << 20
 _BATCH_BYTES_PER_PIXEL = 192
+# Co-simulation and the vector export keep the frame's whole stream (every fragment the early
+# depth test passes, its records, packed words and the engine's copy): 520 bytes a fragment on
+# bench-torus (1024²: 0.33 GB for 474,308 fragments; 2048²: 1.07 GB for 1,897,132). The
+# estimate allows one fragment a pixel.
+_STREAM_BYTES_PER_FRAGMENT = 520
 # A sphere of 256x256 and 512x512 segments: 644 bytes per triangle (geometry, bump frames, set-up).
 _MESH_BYTES_PER_TRIANGLE = 700
 # sphere-caps at 1024² and 2048²: 114 bytes per texel (heights, normals, palette encoding).
@@ -46,6 +51,11 @@ def frame_memory(width: int, height: int) -> int:
     """Peak bytes of rendering one frame of ``width`` x ``height``."""
     pixels = width * height
     return _BASE + min(_FRAME_BATCH, _BATCH_BYTES_PER_PIXEL * pixels) + _FRAME_BYTES_PER_PIXEL * pixels
+
+
+def stream_memory(width: int, height: int) -> int:
+    """Peak bytes of co-simulating (or exporting) one frame: its whole fragment stream."""
+    return _BASE + _STREAM_BYTES_PER_FRAGMENT * width * height
 
 
 def mesh_memory(triangles: int) -> int:
@@ -74,6 +84,12 @@ def check_frame(width: int, height: int) -> None:
     if not (1 <= width <= MAX_FRAME_SIDE and 1 <= height <= MAX_FRAME_SIDE):
         raise GbumpError(f"frame size {width}x{height}: each side must be between 1 and {MAX_FRAME_SIDE}")
     _refuse(f"a frame of {width}x{height}", frame_memory(width, height))
+
+
+def check_stream(width: int, height: int) -> None:
+    """Refuse a frame whose whole stream is too large to co-simulate or export."""
+    check_frame(width, height)
+    _refuse(f"the fragment stream of a {width}x{height} frame", stream_memory(width, height))
 
 
 def check_mesh(triangles: int, where: str) -> None:

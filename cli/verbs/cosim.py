@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gbump.common import add_config_option, compare_lines, config_from_args, parse_size
+from gbump.common import add_config_option, compare_lines, config_from_args, parse_stream_size
 from gbump.testbench.simulation.cosim import ENGINES
 
 NAME = "cosim"
@@ -20,7 +20,7 @@ def add_arguments(parser):
     parser.add_argument("--engine", choices=ENGINES, default="verilator",
                         help="simulation engine (default verilator; pysim, and the cocotb kit's icarus and "
                              "cocotb-verilator, are slow: use small sizes)")
-    parser.add_argument("--size", type=parse_size, default=(320, 240), metavar="WxH",
+    parser.add_argument("--size", type=parse_stream_size, default=(320, 240), metavar="WxH",
                         help="frame size (default 320x240)")
     add_config_option(parser)
     parser.add_argument("--seed", type=int, default=1, metavar="N",

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from gbump.common import add_config_option, config_from_args, parse_size
+from gbump.common import add_config_option, config_from_args, parse_stream_size
 from gbump.verbs.cosim import _probability
 
 NAME = "vectors"
@@ -13,7 +13,7 @@ HELP = ("export a scene's fragment stream as $readmemh vectors with a self-check
 def add_arguments(parser):
     parser.add_argument("scene", metavar="SCENE", help="a built-in scene name or a scene file (TOML)")
     add_config_option(parser)
-    parser.add_argument("--size", type=parse_size, default=(64, 64), metavar="WxH",
+    parser.add_argument("--size", type=parse_stream_size, default=(64, 64), metavar="WxH",
                         help="frame size (default 64x64)")
     parser.add_argument("--stall", type=_probability, default=0.1, metavar="P",
                         help="probability per cycle that tb.v withholds frag.valid and color.ready "
