@@ -249,9 +249,15 @@ _GROUP = textwrap.dedent("""
 """)
 
 
+def _interruptible():
+    # A child started from a job whose shell ignores SIGINT (a background job of a
+    # script) inherits that; the tests' children start as a terminal's job would.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_an_interrupt_ends_the_child_process_group():
     parent = subprocess.Popen([sys.executable, "-c", _GROUP], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                              text=True)
+                              text=True, preexec_fn=_interruptible)
     assert parent.stdout.readline().strip() == "started"
     time.sleep(1.0)           # the shell and its two sleeps are running
     group = [int(p) for p in subprocess.run(["pgrep", "-P", str(parent.pid)], capture_output=True,
@@ -281,7 +287,8 @@ _PALETTE = textwrap.dedent("""
 
 
 def test_an_interrupt_stops_a_palette_build_within_a_second():
-    child = subprocess.Popen([sys.executable, "-c", _PALETTE], stdout=subprocess.PIPE, text=True)
+    child = subprocess.Popen([sys.executable, "-c", _PALETTE], stdout=subprocess.PIPE, text=True,
+                             preexec_fn=_interruptible)
     assert child.stdout.readline().strip() == "building"
     time.sleep(2.0)           # inside the sort by now: without the fix the interrupt waits for its end
     child.send_signal(signal.SIGINT)

@@ -171,10 +171,12 @@ def rounding_diffuse_stream(cfg, count, rng):
     return FloatFragmentStream(cfg, tri, frag)
 
 
-@pytest.mark.parametrize("normal_bits,reached", [(None, 0.85), (10, 0.75)], ids=["default", "nb10"])
-def test_whole_diffuse_path_nearly_reaches_its_bound(normal_bits, reached):
-    cfg = EngineConfig(normal_source="direct", specular_unit=False)
-    cfg = cfg if normal_bits is None else cfg.replace(normal_bits=normal_bits)
+@pytest.mark.parametrize("widths,reached", [({}, 0.85), ({"normal_bits": 10, "intensity_frac_bits": 10}, 1 / 1.5)],
+                         ids=["default", "nb10"])
+def test_whole_diffuse_path_nearly_reaches_its_bound(widths, reached):
+    # nb10: 10-bit normals beside 10 intensity bits, where the normal's rounding dominates the fd
+    # error; it is held to the bounds' rule (within 1.5x of the worst found), the default to more.
+    cfg = EngineConfig(normal_source="direct", specular_unit=False).replace(**widths)
     floats = rounding_diffuse_stream(cfg, 300, np.random.default_rng(5))
     fixed = quantize_stream(floats)
     err = np.abs(fragment_stage_fixed(fixed) - fragment_stage_float(floats) * cfg.color_max)
