@@ -101,7 +101,7 @@ class BlendingUnit(wiring.Component):
         # An absent unit has no fields, so nothing of it is elaborated.
         m = Module()
         cfg = self._cfg
-        units = [unit for unit in VECTOR_OF if getattr(cfg, f"{unit}_unit")]
+        units = cfg.units
         advance = Signal()
         m.d.comb += [advance.eq(~self.color.valid | self.color.ready), self.ops.ready.eq(advance)]
 

@@ -8,7 +8,6 @@ from amaranth.lib.wiring import In, Out
 
 from gbump.hdl.layouts import normal_fragment_layout, op_layout, state_layout
 from gbump.model.config import require_config
-from gbump.model.spec.record_fields import VECTOR_OF
 
 __all__ = ["LightLoop"]
 
@@ -108,7 +107,7 @@ class LightLoop(wiring.Component):
             enable = Mux(unperturbed, 0, enable)
         if cfg.unit_switch:
             # Every unit switched off: no light can add anything, so the fragment takes one cycle.
-            every_off = Cat(*(frag.p[f"{unit}_off"] for unit in VECTOR_OF if getattr(cfg, f"{unit}_unit"))).all()
+            every_off = Cat(*(frag.p[f"{unit}_off"] for unit in cfg.units)).all()
             enable = Mux(every_off, 0, enable)
 
         with m.If(frag.valid & frag.ready):

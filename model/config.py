@@ -16,7 +16,7 @@ from pathlib import Path
 from gbump.model.errors import ConfigError
 from gbump.model.files import input_file, write_text
 
-__all__ = ["EngineConfig", "require_config", "NORMAL_SOURCES", "PIPELINE_ORDERS", "VECTOR_MODES", "POWER_INTERPS",
+__all__ = ["EngineConfig", "UNITS", "require_config", "NORMAL_SOURCES", "PIPELINE_ORDERS", "VECTOR_MODES", "POWER_INTERPS",
            "POWER_ADDRESSINGS"]
 
 NORMAL_SOURCES = ("palette", "direct")
@@ -37,6 +37,9 @@ def _bool(doc):
 def _choice(choices, doc):
     return field(default=None, metadata={"kind": "choice", "choices": choices, "doc": doc})
 
+
+# The two blending units of section 4, in pipeline order; ``<unit>_unit`` says which an engine has.
+UNITS = ("diffuse", "specular")
 
 _DEFAULTS = {
     "n_lights": 4,
@@ -125,6 +128,11 @@ class EngineConfig:
                 f"to be at least the {self.power_octaves - 1} octaves above the last one")
         if not (self.diffuse_unit or self.specular_unit):
             raise ConfigError("EngineConfig needs at least one of diffuse_unit and specular_unit to be true")
+
+    @property
+    def units(self) -> tuple[str, ...]:
+        """The blending units the engine has, of :data:`UNITS`, in pipeline order."""
+        return tuple(unit for unit in UNITS if getattr(self, f"{unit}_unit"))
 
     # Derived widths: computed here once, so that no other file derives them.
     @property

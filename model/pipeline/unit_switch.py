@@ -16,11 +16,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from gbump.model.config import UNITS
 from gbump.model.errors import SceneError
 
-__all__ = ["UNITS", "vertex_switches", "fragment_switches", "check_switches"]
-
-UNITS = ("diffuse", "specular")
+__all__ = ["vertex_switches", "fragment_switches", "check_switches"]
 
 
 def check_switches(scene, cfg) -> None:

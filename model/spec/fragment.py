@@ -19,14 +19,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gbump.model.config import EngineConfig
+from gbump.model.config import UNITS, EngineConfig
 from gbump.model.spec.fixedpoint import mul_unorm, round_shift
 from gbump.model.spec.records import FloatFragmentStream, FragmentStream, check_stream
 
 __all__ = [
     "fragment_stage_fixed", "fragment_stage_float", "fetch_normals", "raw_dot",
     "diffuse_intensity", "power_address", "log_position", "specular_intensity", "interpolate_power", "modulate_k",
-    "combine_fixed", "unperturbed_mask", "switched_off", "every_unit_off", "passes_unlit", "switch_off", "UNITS",
+    "combine_fixed", "unperturbed_mask", "switched_off", "every_unit_off", "passes_unlit", "switch_off",
     "dot_value", "enabled_slots", "light_enables", "interpolate_vector",
     "slot_vector", "per_light_fields", "StageInputs", "stage_inputs", "StageProbe", "run_fixed_stage", "STAT_NAMES",
     "SWITCH_STAT_NAMES",
@@ -43,7 +43,6 @@ SWITCH_STAT_NAMES = ("diffuse_switched_off", "specular_switched_off", "units_swi
 
 _CHUNK = 1 << 18  # fragments per pass: keeps the temporaries cache-sized
 
-UNITS = ("diffuse", "specular")
 
 
 # --- stages, fixed point --------------------------------------------------------------------
@@ -80,9 +79,8 @@ def switched_off(cfg: EngineConfig, fragments, unit: str):
 def every_unit_off(cfg: EngineConfig, fragments):
     """(N,) the fragments that switch off every unit the engine has (none without ``unit_switch``)."""
     every = np.full(len(fragments), cfg.unit_switch)
-    for unit in UNITS:
-        if getattr(cfg, f"{unit}_unit"):
-            every &= switched_off(cfg, fragments, unit)
+    for unit in cfg.units:
+        every &= switched_off(cfg, fragments, unit)
     return every
 
 

@@ -54,7 +54,7 @@ VECTOR_OF = {"diffuse": "light", "specular": "half"}
 
 def unit_vectors(cfg: EngineConfig) -> list[str]:
     """The vectors the configuration's blending units use: ``light`` (diffuse), ``half`` (specular)."""
-    return [vector for unit, vector in VECTOR_OF.items() if getattr(cfg, f"{unit}_unit")]
+    return [VECTOR_OF[unit] for unit in cfg.units]
 
 
 def interpolated_vectors(cfg: EngineConfig) -> list[str]:
@@ -126,7 +126,7 @@ class Record:
 
 
 def _uses(unit):
-    return lambda cfg: getattr(cfg, f"{unit}_unit")
+    return lambda cfg: unit in cfg.units
 
 
 def _vector(vector, interpolated):

@@ -74,8 +74,7 @@ class LightLoopProperties(wiring.Component):
             flat = (normal[0] == 0) & (normal[1] == 0) & (normal[2] == cfg.normal_one - 1)
             enable = Mux(flat, 0, enable)
         if cfg.unit_switch:
-            units = [unit for unit in ("diffuse", "specular") if getattr(cfg, f"{unit}_unit")]
-            enable = Mux(Cat(*(frag[f"{unit}_off"] for unit in units)).all(), 0, enable)
+            enable = Mux(Cat(*(frag[f"{unit}_off"] for unit in cfg.units)).all(), 0, enable)
         with m.If(state_in):
             m.d.sync += bump.eq(unit.state.p)
 

@@ -54,7 +54,7 @@ def coverage_bins(cfg: EngineConfig) -> list[str]:
     if cfg.skip_unperturbed:
         bins.append("skipped_unperturbed")
     if cfg.unit_switch:
-        bins += [f"{unit}_switched_off" for unit in ("diffuse", "specular") if getattr(cfg, f"{unit}_unit")]
+        bins += [f"{unit}_switched_off" for unit in cfg.units]
         bins.append("units_switched_off")
     if cfg.specular_unit:
         bins.append("power_table_reloads")
