@@ -42,3 +42,23 @@ def test_second_preparation_takes_the_assets_from_disk(tmp_path, monkeypatch):
             assert np.array_equal(getattr(a, name), getattr(b, name))
             assert getattr(a, name).dtype == getattr(b, name).dtype
         assert (a.mean_error_deg, a.max_error_deg) == (b.mean_error_deg, b.max_error_deg)
+
+
+def test_second_bound_comes_from_disk_equal_to_the_derivation(tmp_path, monkeypatch):
+    import gbump.model.spec.bound_cache as bound_cache
+    from gbump.model.spec.bounds import fragment_error_bound
+
+    monkeypatch.setenv("GBUMP_CACHE", str(tmp_path))
+    cfg = EngineConfig()
+    fresh = bound_cache.stage_bounds(cfg, 8.0, 2, unit_k=False)
+    assert fresh == fragment_error_bound(cfg, 8.0, 2, unit_k=False)
+    bound_cache._cached.cache_clear()
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("derived again")
+
+    monkeypatch.setattr(bound_cache, "fragment_error_bound", refuse)
+    again = bound_cache.stage_bounds(cfg, 8.0, 2, unit_k=False)
+    assert again == fresh and isinstance(again.lights, int)
+    assert list((tmp_path / "bounds").glob("*.npz"))
+    bound_cache._cached.cache_clear()

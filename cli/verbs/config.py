@@ -6,7 +6,7 @@ import json
 
 from gbump.model.errors import ConfigError
 from gbump.model.files import output_file
-from gbump.model.spec.bounds import fragment_error_bound
+from gbump.model.spec.bound_cache import stage_bounds
 
 from gbump.common import add_config_option, config_from_args, positive_int
 
@@ -34,7 +34,7 @@ def run(args) -> int:
     lights = cfg.n_lights if args.lights is None else args.lights
     if lights > cfg.n_lights:
         raise ConfigError(f"--lights {lights}: the engine has {cfg.n_lights} light slots (n_lights)")
-    bounds = fragment_error_bound(cfg, args.shininess, lights=lights) if args.bounds else None
+    bounds = stage_bounds(cfg, args.shininess, lights=lights) if args.bounds else None
     if args.json:
         doc = {"config": {name: getattr(cfg, name) for name in cfg.field_docs()}, "digest": cfg.digest()}
         if bounds:

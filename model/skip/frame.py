@@ -7,7 +7,7 @@ the cone of the normals the fragment stage can see there:
 - palette mode: the decoded palette codes of the indices in the tile, exactly
   what the fragments fetch (slack 0);
 - direct mode: the map's float normals, with the slack of their quantization
-  (``fragment_error_bound(cfg, 1).normal``). Bilinear filtering blends four
+  (``stage_bounds(cfg, 1).normal``). Bilinear filtering blends four
   neighbours and renormalizes: the result stays in the cone of the footprint
   widened by one texel (a cone narrower than a half-space is convex), its
   code within the slack.
@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gbump.model.cache import digest
-from gbump.model.spec.bounds import fragment_error_bound
+from gbump.model.spec.bound_cache import stage_bounds
 from gbump.model.spec.fast_stage import fast_path_work, fragments_per_triangle
 from gbump.model.spec.fixedpoint import decode_signed, signed_code
 from gbump.model.spec.fragment import enabled_slots, unperturbed_mask
@@ -158,7 +158,7 @@ def cull_frame_lights(frame, stream: FragmentStream, used=None):
         sel = np.flatnonzero(objects[test] == k)
         lo, hi = triangle_footprints(prepared, used[test[sel]], cones)
         cos[sel], length[sel] = triangle_cones(cones.cos, cones.length, lo, hi, cones.size, cones.tile)
-    slack = 0.0 if cfg.normal_source == "palette" else fragment_error_bound(cfg, 1.0).normal
+    slack = 0.0 if cfg.normal_source == "palette" else stage_bounds(cfg, 1.0).normal
     tested, _ = cull_lights(cfg, stream.triangles[test], stream.power_tables, cos, length, slack)
     # Nothing but skipped (unperturbed) texels under the footprint: no fragment of it blends.
     blank = np.zeros(len(used), bool)

@@ -10,7 +10,8 @@ Gouraud colour (``min(g + d, 1)·T + s`` with ``T ≤ 1``) and in the texel
 
 from __future__ import annotations
 
-from gbump.model.spec.bounds import dda_error_bound, fragment_error_bound
+from gbump.model.spec.bound_cache import stage_bounds
+from gbump.model.spec.bounds import dda_error_bound
 from gbump.model.config import EngineConfig
 
 __all__ = ["frame_error_bound", "shininess_warning", "WARN_LSB"]
@@ -24,7 +25,7 @@ def frame_error_bound(cfg: EngineConfig, scene, steps: int) -> float:
     """Largest |fixed code − float colour · color_max| any pixel of the frame may show."""
     lights = len(scene.bump_lights)
     unit_k = all(light.k in (0.0, 1.0) for light in scene.bump_lights)
-    stage = max(fragment_error_bound(cfg, obj.material.shininess, lights, unit_k).output_lsb
+    stage = max(stage_bounds(cfg, obj.material.shininess, lights, unit_k).output_lsb
                 for obj in scene.objects)
     textured = any(obj.material.texture is not None for obj in scene.objects)
     return stage + dda_error_bound(cfg, steps) + (0.5 if textured else 0.0)
@@ -37,7 +38,7 @@ def shininess_warning(cfg: EngineConfig, scene) -> str | None:
     if not lights or not cfg.specular_unit:
         return None
     unit_k = all(light.k in (0.0, 1.0) for light in scene.bump_lights)
-    bounds = [(fragment_error_bound(cfg, obj.material.shininess, min(lights, cfg.n_lights), unit_k).output_lsb, obj)
+    bounds = [(stage_bounds(cfg, obj.material.shininess, min(lights, cfg.n_lights), unit_k).output_lsb, obj)
               for obj in scene.objects]
     bound, obj = max(bounds, key=lambda pair: pair[0], default=(0.0, None))
     if bound <= WARN_LSB:
