@@ -70,6 +70,8 @@ class VerilatorEngine:
         self._lib.gbump_run.restype = ctypes.c_int
         self._lib.gbump_stalls.restype = None
         self._check_layout()
+        # Whether the harness found Verilator's scheduler entry points (harness.cpp, evaluate()).
+        self.direct_schedule = bool(self._lib.gbump_direct_schedule())
 
     def _check_layout(self):
         layout = (ctypes.c_uint64 * 8)()

@@ -52,6 +52,44 @@ inline void get(const VlWide<N>& port, uint32_t* w) { for (std::size_t i = 0; i 
 
 }  // namespace
 
+// Verilator 5's scheduler, called without the model's eval() wrapper. eval() runs the
+// input-combinational region on every call, then the active and NBA regions, inside
+// eval_step()'s per-call locking and message flushing. Each cycle here changes the inputs
+// once, evaluates (to sample the handshakes), then raises the clock with the inputs
+// unchanged: the rising edge needs only the active and NBA regions, and neither call
+// needs the wrapper (the design has no dynamic objects or messages). That halves the
+// input-combinational work, which holds the whole next-state logic (every register's
+// enable depends on the sink's ready). The entry points are declared weak: a Verilator
+// that names them otherwise links all the same and runs through eval().
+#define GBUMP_CAT2(a, b) a##b
+#define GBUMP_CAT(a, b) GBUMP_CAT2(a, b)
+#define GBUMP_ROOT GBUMP_CAT(GBUMP_TOP, ___024root)
+#define GBUMP_SCHEDULE(name) GBUMP_CAT(GBUMP_ROOT, ___eval##name)
+
+class GBUMP_ROOT;
+void GBUMP_SCHEDULE()(GBUMP_ROOT*) __attribute__((weak));
+bool GBUMP_SCHEDULE(_phase__act)(GBUMP_ROOT*) __attribute__((weak));
+bool GBUMP_SCHEDULE(_phase__nba)(GBUMP_ROOT*) __attribute__((weak));
+
+namespace {
+
+bool direct_schedule() { return GBUMP_SCHEDULE() && GBUMP_SCHEDULE(_phase__act) && GBUMP_SCHEDULE(_phase__nba); }
+
+// The inputs have changed: every region, as eval() runs them.
+void evaluate(GBUMP_TOP* top) {
+    if (direct_schedule()) GBUMP_SCHEDULE()(top->rootp);
+    else top->eval();
+}
+
+// The clock rises, nothing else changes since evaluate().
+void rising_edge(GBUMP_TOP* top) {
+    top->clk = 1;
+    if (!direct_schedule()) { top->eval(); return; }
+    do { while (GBUMP_SCHEDULE(_phase__act)(top->rootp)) {} } while (GBUMP_SCHEDULE(_phase__nba)(top->rootp));
+}
+
+}  // namespace
+
 // The order of gbump.testbench.simulation.protocol.COUNTERS.
 enum Counter {
     CYCLES, FRAGMENTS_IN, STATES_IN, COLORS_OUT, INPUT_STALL, INPUT_WAIT, OUTPUT_STALL,
@@ -85,6 +123,9 @@ void gbump_layout(uint64_t* out) {
     out[3] = POWER_ENTRIES; out[4] = POWER_WORDS; out[5] = PALETTE_ENTRIES; out[6] = PALETTE_WORDS;
     out[7] = N_COUNTERS;
 }
+
+// Whether the clock edges run Verilator's scheduler directly (1) or through eval() (0).
+int gbump_direct_schedule() { return direct_schedule(); }
 
 // The stall decisions of cycles 0..n-1 on one lane, so that Python can check them.
 void gbump_stalls(uint64_t seed, uint64_t lane, uint64_t threshold, uint64_t n, uint8_t* out) {
@@ -125,7 +166,7 @@ int gbump_run(GbumpRun* r) {
         // Rule 2: before a load, wait for idle (nothing offered, nothing written yet).
         if (entry < 0 && !offering && next_frag < r->n_frags && next_load < r->n_loads
                 && static_cast<uint64_t>(r->load_at[next_load]) == next_frag) {
-            top->eval();
+            evaluate(top.get());
             if (top->idle) {
                 entry = 0;
                 const bool p = r->load_power[next_load] >= 0, q = r->load_palette[next_load] >= 0;
@@ -172,7 +213,7 @@ int gbump_run(GbumpRun* r) {
             top->GBUMP_STATE_VALID = 1;
             put(top->GBUMP_STATE_PAYLOAD, r->state_words + next_state * STATE_WORDS);
         }
-        top->eval();
+        evaluate(top.get());
 
         // Sample the handshakes of this cycle, then clock.
         const bool frag_moves = offering && top->GBUMP_FRAG_READY;
@@ -186,8 +227,7 @@ int gbump_run(GbumpRun* r) {
             ++colors;
             progress = true;
         }
-        top->clk = 1;
-        top->eval();
+        rising_edge(top.get());
         ++cycle;
 
         if (state_moves) { ++next_state; progress = true; }
