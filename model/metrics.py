@@ -51,21 +51,30 @@ def _figures(diff):
     }
 
 
+def _same_codes(a, b, a_max, b_max) -> bool:
+    """``a`` and ``b`` are the same integer codes at the same maximum."""
+    a, b = np.asarray(a), np.asarray(b)
+    return (np.issubdtype(a.dtype, np.integer) and a.dtype == b.dtype and a_max is not None and a_max == b_max
+            and np.array_equal(a, b))
+
+
 def compare_images(a, b, a_max: int | None = None, b_max: int | None = None, covered=None) -> dict:
     """Whole-frame figures of ``|a − b|`` and, with a ``covered`` mask, the covered pixels' under ``covered``."""
-    fa, fb = _pair(a, b, a_max, b_max)
-    diff = np.abs(fa - fb)
-    a8 = np.floor(np.clip(fa, 0, 1) * 255 + 0.5)
-    b8 = np.floor(np.clip(fb, 0, 1) * 255 + 0.5)
-    report = {
-        **_figures(diff),
-        "differing_pixels": int(np.count_nonzero(np.any(a8 != b8, axis=-1))),
-        "pixels": int(fa.shape[0] * fa.shape[1]),
-    }
+    if _same_codes(a, b, a_max, b_max):
+        # Every difference is zero (co-simulation's usual case): no float copies of the frames.
+        shape, differing = np.shape(a), 0
+        diff = np.zeros(shape)
+    else:
+        fa, fb = _pair(a, b, a_max, b_max)
+        shape, diff = fa.shape, np.abs(fa - fb)
+        a8 = np.floor(np.clip(fa, 0, 1) * 255 + 0.5)
+        b8 = np.floor(np.clip(fb, 0, 1) * 255 + 0.5)
+        differing = int(np.count_nonzero(np.any(a8 != b8, axis=-1)))
+    report = {**_figures(diff), "differing_pixels": differing, "pixels": int(shape[0] * shape[1])}
     if covered is not None:
         covered = np.asarray(covered, dtype=bool)
-        if covered.shape != fa.shape[:2]:
-            raise GbumpError(f"coverage mask of shape {covered.shape} does not fit images of shape {fa.shape}")
+        if covered.shape != shape[:2]:
+            raise GbumpError(f"coverage mask of shape {covered.shape} does not fit images of shape {shape}")
         report["covered"] = {**_figures(diff[covered]), "pixels": int(np.count_nonzero(covered))}
     return report
 

@@ -123,6 +123,11 @@ def test_metrics():
     assert np.isclose(c["psnr_db"], 10 * np.log10(6 / (2 / 255) ** 2))
     with pytest.raises(GbumpError, match="coverage mask of shape"):
         compare_images(a, b, covered=np.ones((2, 2), bool))
+    # Equal codes take a shortcut, with the figures of the float comparison.
+    codes = np.arange(48, dtype=np.uint16).reshape(4, 4, 3)
+    assert compare_images(codes, codes.copy(), 47, 47, covered) == compare_images(codes / 47, codes / 47, covered=covered)
+    with pytest.raises(GbumpError, match="coverage mask of shape"):
+        compare_images(codes, codes, 47, 47, covered=np.ones((2, 2), bool))
 
 
 def test_a_shininess_the_table_cannot_represent_warns_once_naming_the_material(tmp_path):
