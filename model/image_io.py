@@ -12,7 +12,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import OpenImageIO as oiio
 
 from gbump.model.errors import GbumpError, SceneError
 from gbump.model.files import atomic_path, input_file, output_file, quiet_stderr, short_write
@@ -23,6 +22,14 @@ __all__ = ["read_image", "write_image", "check_image_output", "to_float"]
 _FLOAT_FORMATS = {".exr", ".hdr", ".pfm"}
 
 
+def _oiio():
+    """OpenImageIO, imported when an image is first read or written: loading it takes a
+    tenth of a second or more, which a run that writes no image need not spend."""
+    import OpenImageIO
+
+    return OpenImageIO
+
+
 def read_image(path, where: str | None = None, size: tuple | None = None, check_size=None) -> np.ndarray:
     """The image at ``path`` as float64 (rows, cols, channels) in the file's own range.
 
@@ -31,6 +38,7 @@ def read_image(path, where: str | None = None, size: tuple | None = None, check_
     range of its neighbours. ``check_size(cols, rows)``, if given, sees the
     size of the result before any pixel is read, to refuse it.
     """
+    oiio = _oiio()
     label = where or str(path)
     input_file(path, "image", SceneError, where)
     with quiet_stderr():
@@ -61,6 +69,7 @@ def read_image(path, where: str | None = None, size: tuple | None = None, check_
 
 
 def _resample(pixels: np.ndarray, size) -> np.ndarray:
+    oiio = _oiio()
     cols, rows = size
     source = oiio.ImageBuf(oiio.ImageSpec(pixels.shape[1], pixels.shape[0], pixels.shape[2], oiio.FLOAT))
     source.set_pixels(oiio.ROI(), pixels)
@@ -80,7 +89,6 @@ def to_float(image, color_max: int | None = None) -> np.ndarray:
 
 
 _CONVERT_PIXELS = 1 << 20
-_FORMAT_DTYPES = {oiio.FLOAT: np.float32, oiio.UINT16: np.uint16, oiio.UINT8: np.uint8}
 
 
 def write_image(path, image, color_max: int | None = None) -> None:
@@ -89,23 +97,31 @@ def write_image(path, image, color_max: int | None = None) -> None:
     The file is read back before it replaces ``path``: its pixels must be the
     ones written, so a truncated or damaged file never takes the old one's place.
     """
+    oiio = _oiio()
     path = check_image_output(path)
     image = np.asarray(image)
     rows, cols, channels = image.shape
     if path.suffix.lower() in _FLOAT_FORMATS:
-        fmt, convert = oiio.FLOAT, lambda pixels: pixels.astype(np.float32)
+        fmt, dtype, convert = oiio.FLOAT, np.float32, lambda pixels: pixels.astype(np.float32)
     elif color_max is not None and color_max > 255 or (color_max is None and path.suffix.lower() in {".tif", ".tiff"}):
-        fmt, convert = oiio.UINT16, lambda pixels: np.floor(np.clip(pixels, 0, 1) * 65535 + 0.5).astype(np.uint16)
+        fmt, dtype = oiio.UINT16, np.uint16
+        convert = lambda pixels: np.floor(np.clip(pixels, 0, 1) * 65535 + 0.5).astype(np.uint16)  # noqa: E731
     else:
-        fmt, convert = oiio.UINT8, lambda pixels: np.floor(np.clip(pixels, 0, 1) * 255 + 0.5).astype(np.uint8)
-    data = np.empty((rows, cols, channels), _FORMAT_DTYPES[fmt])
+        fmt, dtype = oiio.UINT8, np.uint8
+        convert = lambda pixels: np.floor(np.clip(pixels, 0, 1) * 255 + 0.5).astype(np.uint8)  # noqa: E731
+    data = np.empty((rows, cols, channels), dtype)
     # A few rows at a time: a whole 16384² frame in float64 would be 6 GiB, and each step a copy.
     step = max(_CONVERT_PIXELS // max(cols, 1), 1)
     for top in range(0, rows, step):
         data[top:top + step] = convert(to_float(image[top:top + step], color_max))
     with atomic_path(path, lambda tmp: _check_written(tmp, path, data, fmt)) as tmp, quiet_stderr():
         out = oiio.ImageOutput.create(str(tmp))
-        if not out.open(str(tmp), oiio.ImageSpec(cols, rows, channels, fmt)):
+        spec = oiio.ImageSpec(cols, rows, channels, fmt)
+        # PNG: zlib's fastest level without row filters writes a 1024² frame in a seventh of the
+        # default's time (0.07 s against 0.5 s) for a file about 4 % larger; other formats ignore these.
+        spec.attribute("png:compressionLevel", 1)
+        spec.attribute("png:filter", 8)   # PNG_FILTER_NONE
+        if not out.open(str(tmp), spec):
             raise GbumpError(f"{path}: cannot open for writing: {_one_line(out.geterror())}")
         try:
             written = out.write_image(data)
@@ -121,6 +137,7 @@ def check_image_output(path) -> Path:
 
     The verbs call this before their long work, so a bad output path fails first.
     """
+    oiio = _oiio()
     path = output_file(path)
     if oiio.ImageOutput.create(str(path)) is None:
         oiio.geterror()
@@ -130,6 +147,7 @@ def check_image_output(path) -> Path:
 
 
 def _check_written(tmp: Path, path: Path, data: np.ndarray, fmt) -> None:
+    oiio = _oiio()
     back = None
     with quiet_stderr():
         inp = oiio.ImageInput.open(str(tmp))
