@@ -13,16 +13,18 @@ __all__ = ["LightLoop"]
 
 
 class LightLoop(wiring.Component):
-    """Holds the triangle's bump state and issues one light cycle per enabled light.
+    """Issues one light cycle per enabled light of the fragment at the head of ``frag``.
 
-    A fragment with ``first`` set brings the next bump-state record: both
-    streams transfer in the same cycle, when the previous fragment's last
-    light cycle leaves (so no cycle is lost between triangles). The fragment
-    then issues one op per enabled light slot, lowest slot first; disabled
-    slots cost nothing, and a fragment without an enabled light (or skipped
-    as unperturbed, or switching every unit off) issues one op with ``k = 0``.
-    An interpolated vector leaves as the slot's three vertex vectors beside
-    the fragment's weights.
+    The loop keeps no copy of its inputs: the stream rule holds a payload on
+    its port until the transfer, so the fragment is read from ``frag`` and the
+    triangle's bump state from ``state`` for as long as they are needed. The
+    fragment is taken in the cycle its last op leaves, and the state with the
+    last op of the fragment that ``ends`` its triangle (so no cycle is lost
+    between fragments or triangles). A fragment issues one op per enabled
+    light slot, lowest slot first; disabled slots cost nothing, and a fragment
+    without an enabled light (or skipped as unperturbed, or switching every
+    unit off) issues one op with ``k = 0``. An interpolated vector leaves as
+    the slot's three vertex vectors beside the fragment's weights.
 
     Parameters
     ----------
@@ -35,7 +37,7 @@ class LightLoop(wiring.Component):
     ops : Out(stream.Signature(op_layout(cfg)))
         Light cycles for :class:`gbump.hdl.blend.BlendingUnit`.
     busy : Out(1)
-        A fragment is being sequenced.
+        A fragment has issued some but not all of its ops.
     """
 
     def __init__(self, cfg):
@@ -52,55 +54,17 @@ class LightLoop(wiring.Component):
         return self._cfg
 
     def elaborate(self, platform):
-        # A fragment register with a mask of the light slots still to issue: each
-        # op clears the lowest set bit, and the op that leaves the mask empty is
-        # the fragment's last, in whose cycle the next fragment is taken.
+        # The slots still to issue are the enabled ones for the fragment's first op, then a
+        # register: each op clears the lowest set bit, and the op that leaves none is the last.
         m = Module()
         cfg = self._cfg
         n = cfg.n_lights
-        # The bump state and the fragment's fields need no reset: they are read only
-        # under `held`, which is reset (a reset-free flip-flop saves a gate per bit).
-        bump = Signal(state_layout(cfg), reset_less=True)
-        # The fragment's fields that each of its ops repeats: normal, colours, weights.
-        kept = {name: Signal(field.shape, name=name, reset_less=True)
-                for name, field in normal_fragment_layout(cfg) if name != "first"}
-        remaining = Signal(n)
-        first_op = Signal()
-        held = self.busy  # the fragment register holds a fragment
+        frag, state, ops = self.frag, self.state, self.ops
+        started = self.busy  # the head fragment's first op has left
+        # Read only while `started`, which is reset: a reset-free flip-flop saves a gate per bit.
+        remaining = Signal(n, reset_less=True)
 
-        slot = Signal(range(max(n, 2)))  # one bit even for one slot: no zero-width switch
-        for i in reversed(range(n)):
-            with m.If(remaining[i]):
-                m.d.comb += slot.eq(i)
-        later = Signal(n)
-        m.d.comb += later.eq(remaining & (remaining - 1))
-        last = ~later.any()
-
-        ops = self.ops
-        m.d.comb += [
-            ops.valid.eq(held),
-            ops.p.first.eq(first_op),
-            ops.p.last.eq(last),
-            *(ops.p[name].eq(value) for name, value in kept.items()),
-        ]
-        # The fields of the lowest slot still to issue, case by case (the last slot the
-        # default, so the cases cover any n): fewer gates than the part-select `bump.lights[slot]`.
-        k = Signal(cfg.k_bits)
-        with m.Switch(slot):
-            for i in range(n):
-                with (m.Case(i) if i < n - 1 else m.Default()):
-                    light = bump.lights[i]
-                    m.d.comb += [k.eq(light.k), *(ops.p[name].eq(light[name]) for name, _ in light.shape() if name != "k")]
-        # No light left means the fragment had none: k = 0 zeroes every term.
-        m.d.comb += ops.p.k.eq(Mux(remaining.any(), k, 0))
-
-        free = ~held | (ops.ready & last)
-        frag, state = self.frag, self.state
-        m.d.comb += [
-            frag.ready.eq(free & (~frag.p.first | state.valid)),
-            state.ready.eq(free & frag.valid & frag.p.first),
-        ]
-        enable = Mux(frag.p.first, state.p.enable, bump.enable)
+        enable = state.p.enable
         if cfg.skip_unperturbed:
             n_in = frag.p.normal
             unperturbed = ~n_in[0].any() & ~n_in[1].any() & (n_in[2] == cfg.normal_one - 1)
@@ -109,18 +73,39 @@ class LightLoop(wiring.Component):
             # Every unit switched off: no light can add anything, so the fragment takes one cycle.
             every_off = Cat(*(frag.p[f"{unit}_off"] for unit in cfg.units)).all()
             enable = Mux(every_off, 0, enable)
+        mask = Signal(n)
+        m.d.comb += mask.eq(Mux(started, remaining, enable))
 
-        with m.If(frag.valid & frag.ready):
-            m.d.sync += [
-                *(value.eq(frag.p[name]) for name, value in kept.items()),
-                remaining.eq(enable),
-                first_op.eq(1),
-                held.eq(1),
-            ]
-            with m.If(frag.p.first):
-                m.d.sync += bump.eq(state.p)
-        with m.Elif(ops.valid & ops.ready):
-            m.d.sync += [remaining.eq(later), first_op.eq(0)]
-            with m.If(last):
-                m.d.sync += held.eq(0)
+        slot = Signal(range(max(n, 2)))  # one bit even for one slot: no zero-width switch
+        for i in reversed(range(n)):
+            with m.If(mask[i]):
+                m.d.comb += slot.eq(i)
+        later = Signal(n)
+        m.d.comb += later.eq(mask & (mask - 1))
+        last = ~later.any()
+
+        m.d.comb += [
+            ops.valid.eq(frag.valid & state.valid),
+            ops.p.first.eq(~started),
+            ops.p.last.eq(last),
+            *(ops.p[name].eq(frag.p[name]) for name, _ in normal_fragment_layout(cfg) if name != "end"),
+        ]
+        # The fields of the lowest slot still to issue, case by case (the last slot the
+        # default, so the cases cover any n): fewer gates than the part-select `lights[slot]`.
+        k = Signal(cfg.k_bits)
+        with m.Switch(slot):
+            for i in range(n):
+                with (m.Case(i) if i < n - 1 else m.Default()):
+                    light = state.p.lights[i]
+                    m.d.comb += [k.eq(light.k), *(ops.p[name].eq(light[name]) for name, _ in light.shape() if name != "k")]
+        # No light left means the fragment had none: k = 0 zeroes every term.
+        m.d.comb += ops.p.k.eq(Mux(mask.any(), k, 0))
+
+        issue = ops.valid & ops.ready
+        m.d.comb += [
+            frag.ready.eq(issue & last),
+            state.ready.eq(issue & last & frag.p.end),
+        ]
+        with m.If(issue):
+            m.d.sync += [remaining.eq(later), started.eq(~last)]
         return m

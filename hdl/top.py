@@ -21,10 +21,11 @@ def fragment_latency(cfg) -> int:
     """Cycles from a fragment's transfer on ``frag`` to its colour's ``color.valid``, one light.
 
     Each further enabled light adds one cycle. The stages: the palette read
-    (palette mode), the light loop's fragment register, the blending unit
-    (one stage more with interpolated vectors), the output buffer.
+    (palette mode), the blending unit (one stage more with interpolated
+    vectors), the output buffer; the light loop issues a fragment's first op
+    in the cycle the fragment reaches it.
     """
-    return (cfg.normal_source == "palette") + 1 + blend_latency(cfg) + 1
+    return (cfg.normal_source == "palette") + blend_latency(cfg) + 1
 
 
 def pipeline_signature(cfg) -> wiring.Signature:
@@ -56,9 +57,9 @@ class FragmentPipeline(wiring.Component):
 
     ``docs/rtl.md`` gives the Verilog port names, payload bit maps, protocol
     and timing. In short: ``state`` is a stream of its own, one record per
-    triangle, taken when the triangle's first fragment enters the light loop
-    (in palette mode a cycle or more after that fragment's transfer on
-    ``frag``); one colour per fragment, in order; a fragment
+    triangle, read by the light loop while the triangle's fragments pass and
+    taken with the last light cycle of the fragment whose ``end`` bit is set;
+    one colour per fragment, in order; a fragment
     with n enabled lights occupies the blending unit n cycles (one if none).
 
     Parameters

@@ -78,12 +78,13 @@ def test_a_k_code_past_its_width_is_reported_with_the_triangle():
         pack_stream(stream, plan_stream(stream))
 
 
-def test_packed_fragments_carry_their_fields_and_first_bit():
+def test_packed_fragments_carry_their_fields_and_end_bit():
     stream, _ = random_stream(CFG, 300, 7, seed=2)
     plan = plan_stream(stream)
     packed = pack_stream(stream, plan)
     back = unpack("fragment", CFG, packed.frag)
-    assert np.array_equal(back["first"], plan.first)
+    assert np.array_equal(back["end"], plan.end)
+    assert np.array_equal(plan.first[1:], plan.end[:-1]) and plan.first[0] and plan.end[-1]
     assert np.array_equal(back["texel"], stream.fragments["texel"])
     assert np.array_equal(back["index"], stream.fragments["index"])
     state = unpack("bump_state", CFG, packed.state)

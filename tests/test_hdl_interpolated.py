@@ -159,7 +159,7 @@ def test_one_light_per_clock_and_the_documented_latency():
     lights = np.array([bin(int(p)).count("1") for p in patterns])
     busy = int(np.sum(np.maximum(lights, 1)) * per_triangle)
     # The interpolation is one register stage in front of the blending unit's five.
-    assert fragment_latency(cfg) == fragment_latency(SMALL) + 1 == 9
+    assert fragment_latency(cfg) == fragment_latency(SMALL) + 1 == 8
     assert blend_latency(cfg) == blend_latency(SMALL) + 1 == 6
     # Both tables loaded side by side, then one op per cycle with no bubble, then the latency.
     assert result.counters["load_cycles"] == cfg.power_entries
@@ -195,8 +195,8 @@ def test_ports_json_carries_vertex_vectors_and_weights():
     for j in range(3):
         assert frag[f"bary[{j}]"]["width"] == cfg.interp_frac_bits + 1 and not frag[f"bary[{j}]"]["signed"]
     width = next(p["width"] for p in doc["ports"] if p["name"] == "frag__payload")
-    assert frag["first"]["offset"] == width - 1
-    assert frag["bary[2]"]["offset"] + frag["bary[2]"]["width"] == frag["first"]["offset"]
+    assert frag["end"]["offset"] == width - 1
+    assert frag["bary[2]"]["offset"] + frag["bary[2]"]["width"] == frag["end"]["offset"]
 
 
 def test_a_vector_of_an_absent_unit_is_not_interpolated():

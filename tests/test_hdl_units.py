@@ -53,7 +53,7 @@ def test_palette_stage_keeps_order_under_stalls():
     palette = rng.integers(-(1 << (nb - 1)), 1 << (nb - 1), (cfg.palette_entries, 3))
     count = 80
     cols = {"gouraud": rng.integers(0, 256, (count, 3)), "texel": rng.integers(0, 256, (count, 3)),
-            "index": rng.integers(0, cfg.palette_entries, count), "first": rng.integers(0, 2, count)}
+            "index": rng.integers(0, cfg.palette_entries, count), "end": rng.integers(0, 2, count)}
     frags = payloads("fragment", cfg, cols)
     out = {}
 
@@ -72,7 +72,7 @@ def test_palette_stage_keeps_order_under_stalls():
     simulate(dut, producer, consumer)
     got = records_of("normal_fragment", cfg, out["got"])
     assert np.array_equal(got["normal"], palette[cols["index"]])
-    for name in ("gouraud", "texel", "first"):
+    for name in ("gouraud", "texel", "end"):
         assert np.array_equal(got[name], cols[name])
 
 
@@ -124,7 +124,8 @@ def test_light_loop_issues_each_enabled_light_once_in_order(skip, state_stall):
     normals = rng.integers(-300, 300, (count, 3))
     normals[::3] = (0, 0, cfg.normal_one - 1)  # the unperturbed code, first of every triangle
     cols = {"normal": normals, "gouraud": np.repeat(np.arange(count)[:, None] % 256, 3, axis=1),
-            "texel": np.zeros((count, 3), np.int64), "first": (np.arange(count) % per_triangle == 0).astype(np.int64)}
+            "texel": np.zeros((count, 3), np.int64),
+            "end": (np.arange(count) % per_triangle == per_triangle - 1).astype(np.int64)}
     frags = payloads("normal_fragment", cfg, cols)
     enable = np.repeat(patterns, per_triangle)
     unperturbed = np.all(normals == (0, 0, cfg.normal_one - 1), axis=1)
@@ -134,7 +135,7 @@ def test_light_loop_issues_each_enabled_light_once_in_order(skip, state_stall):
     out = {}
 
     async def states_in(ctx):
-        # A late state record must hold its triangle's first fragment back.
+        # A late state record must hold its triangle's fragments back.
         await send(ctx, dut.state, states, np.random.default_rng(15), state_stall)
 
     async def frags_in(ctx):

@@ -70,7 +70,7 @@ def test_ports_json_names_every_verilog_port_with_its_width(generated):
             assert offset == port["width"]
     by_name = {p["name"]: p for p in doc["ports"]}
     frag = {f["name"]: f for f in by_name["frag__payload"]["fields"]}
-    assert frag["first"]["offset"] == by_name["frag__payload"]["width"] - 1
+    assert frag["end"]["offset"] == by_name["frag__payload"]["width"] - 1
     assert ("normal[0]" in frag) == (cfg.normal_source == "direct")
     assert ("index" in frag) == (cfg.normal_source == "palette")
     if "normal[2]" in frag:

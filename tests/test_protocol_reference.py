@@ -4,10 +4,10 @@
 ``color`` from three independent processes: bump-state records offered early,
 with their first fragment or late; random stalls on both streams; table
 reloads by the documented sequence. Every colour must equal the model's, and
-the transfers must keep the doc's timing: a state record moves in its first
-fragment's cycle in direct mode and at least one cycle later in palette mode.
-A driver written to the protocol's old words (state only beside its first
-fragment) must fail in palette mode, or the check could not tell the two apart.
+the transfers must keep the doc's timing: a state record moves in its
+triangle's last fragment's cycle in direct mode and at least one cycle later
+in palette mode. A driver that offers a state record only beside its first
+fragment must fail, or the check could not tell the rule from that one.
 """
 
 import numpy as np
@@ -46,7 +46,7 @@ def test_the_reference_driver_gets_every_colour_in_every_mode(seed, name):
                          extreme=seed % 2 == 1, tables=3, palettes=2)
     run = reference_run(stream, seed=seed, stall=0.3)
     assert np.array_equal(run.colors, fragment_stage_fixed(stream))
-    lag = run.state_cycles - run.frag_cycles[run.first]
+    lag = run.state_cycles - run.frag_cycles[run.end]
     if cfg.normal_source == "direct":
         assert np.all(lag == 0), lag
     else:
@@ -54,8 +54,8 @@ def test_the_reference_driver_gets_every_colour_in_every_mode(seed, name):
     assert np.all(np.diff(run.color_cycles) > 0) and run.color_cycles[0] > run.frag_cycles[0]
 
 
-def _old_words_driver(stream):
-    """A driver to the old doc's words: a state record is offered only beside its first fragment."""
+def _beside_first_driver(stream):
+    """A driver that offers a state record only beside its triangle's first fragment."""
     plan, packed = pysim.prepare(stream)
     payloads = pysim._Payloads(packed, plan)
     dut = FragmentPipeline(stream.cfg)
@@ -104,11 +104,15 @@ def _old_words_driver(stream):
     return out["deadlock"], len(out["colors"]), packed.colors_from_ints(out["colors"])
 
 
-def test_a_driver_to_the_old_words_fails_in_palette_mode_only():
-    cfg = SMALL.replace(specular_unit=False)
+@pytest.mark.parametrize("source", ["palette", "direct"])
+def test_a_driver_that_withdraws_the_state_after_the_first_fragment_fails(source):
+    cfg = SMALL.replace(specular_unit=False, normal_source=source)
     stream = code_stream(cfg, seed=3, triangles=6, per_triangle=[3, 2, 4, 1, 2, 3], enables=[15] * 6)
-    deadlock, count, colors = _old_words_driver(stream)
+    deadlock, count, colors = _beside_first_driver(stream)
     assert deadlock or not np.array_equal(colors, fragment_stage_fixed(stream)[:count])
-    direct = code_stream(cfg.replace(normal_source="direct"), seed=3, triangles=6, per_triangle=[3, 2, 4, 1, 2, 3])
-    deadlock, count, colors = _old_words_driver(direct)
-    assert not deadlock and np.array_equal(colors, fragment_stage_fixed(direct))
+    # With one fragment a triangle, direct mode takes the state beside that fragment, so there
+    # the driver works; in palette mode the fragment reaches the light loop a cycle after its offer.
+    single = code_stream(cfg, seed=3, triangles=6, per_triangle=[1] * 6, enables=[15] * 6)
+    deadlock, count, colors = _beside_first_driver(single)
+    works = not deadlock and np.array_equal(colors, fragment_stage_fixed(single))
+    assert works == (source == "direct")

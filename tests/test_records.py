@@ -72,7 +72,7 @@ def test_layouts_and_ports_json_are_the_description(cfg):
 @pytest.mark.parametrize("cfg", CONFIGS.values(), ids=CONFIGS.keys())
 def test_the_model_records_hold_every_rtl_field_and_the_model_only_ones(cfg):
     for kind, dtype in (("bump_state", triangle_dtype(cfg)), ("fragment", fragment_dtype(cfg))):
-        rtl = {leaf.field for leaf in leaves(kind, cfg)} - {"first"}
+        rtl = {leaf.field for leaf in leaves(kind, cfg)} - {"end"}
         model_only = {f.name for f in fields_of(kind) if not f.rtl and f.dtype is not None}
         assert set(dtype.names) == rtl | model_only
         for leaf in leaves(kind, cfg):
@@ -94,10 +94,10 @@ def test_the_model_records_hold_every_rtl_field_and_the_model_only_ones(cfg):
 @pytest.mark.parametrize("cfg", CONFIGS.values(), ids=CONFIGS.keys())
 def test_a_stream_round_trips_through_the_packer(cfg):
     stream = code_stream(cfg, seed=3, triangles=5, per_triangle=4, extreme=True)
-    first = np.zeros(len(stream.fragments), np.int64)
-    first[::4] = 1
+    end = np.zeros(len(stream.fragments), np.int64)
+    end[3::4] = 1
     for kind, records, extra in (("bump_state", stream.triangles, {}),
-                                 ("fragment", stream.fragments, {"first": first})):
+                                 ("fragment", stream.fragments, {"end": end})):
         back = unpack(kind, cfg, pack(kind, cfg, records, **extra))
         for name, column in back.items():
             expected = extra[name] if name in extra else records[name]
@@ -119,7 +119,7 @@ def test_adding_a_field_is_one_line():
         assert "switch_off" in fragment_dtype(cfg).names
         assert "switch_off" in record_layout("fragment", cfg).members
         names = [leaf.name for leaf in leaves("fragment", cfg)]
-        assert names[-2:] == ["switch_off", "first"]
+        assert names[-2:] == ["switch_off", "end"]
         assert "switch_off" not in fragment_dtype(cfg.replace(n_lights=1)).names
     finally:
         RECORDS.clear()

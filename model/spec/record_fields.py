@@ -155,6 +155,8 @@ TEXEL = _rgb("texel")
 NORMAL = Field("normal", lambda cfg: cfg.normal_bits, True, (3,), "i4", "f8", lambda cfg: cfg.normal_source == "direct")
 BARY = Field("bary", lambda cfg: cfg.interp_frac_bits + 1, False, (3,), "u4", "f8", interpolates)
 FIRST = Field("first", lambda cfg: 1)
+# The fragment that ends its triangle: with its last light cycle the engine takes the bump state.
+END = Field("end", lambda cfg: 1)
 
 
 def _switch(unit):
@@ -184,7 +186,7 @@ RECORDS = {record.name: record for record in (
         Field("index", lambda cfg: cfg.palette_index_bits, False, (), "u2", None,
               lambda cfg: cfg.normal_source == "palette"),
         BARY,
-        FIRST,
+        END,
     )),
     Record("light_op", (
         FIRST,

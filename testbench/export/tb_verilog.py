@@ -36,7 +36,7 @@ class VectorSizes:
     states: int
     loads: int
     frag_width: int
-    first_bit: int
+    end_bit: int
     state_width: int
     color_width: int
     color_fields: tuple  # (offset, width) of r, g, b
@@ -113,7 +113,7 @@ module tb;
     localparam N_FRAGS = {s.fragments};
     localparam N_STATES = {s.states};
     localparam N_LOADS = {s.loads};
-    localparam FIRST_BIT = {s.first_bit};
+    localparam END_BIT = {s.end_bit};
     parameter [63:0] STALL_SEED = 64'd{stalls.seed & ((1 << 64) - 1)};
     parameter [63:0] INPUT_THRESHOLD = 64'd{stalls.input_threshold};
     parameter [63:0] OUTPUT_THRESHOLD = 64'd{stalls.output_threshold};
@@ -213,7 +213,8 @@ module tb;
                     c_input_stall_cycles = c_input_stall_cycles + 1;
                 end else begin
                     offering = 1'b1;
-                    firsts_offered = firsts_offered + frag_mem[next_frag][FIRST_BIT];
+                    // The fragment after one that ends its triangle starts the next.
+                    firsts_offered = firsts_offered + (next_frag == 0 || frag_mem[next_frag - 1][END_BIT]);
                 end
             end
             if (entry >= 0) begin

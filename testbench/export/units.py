@@ -94,7 +94,7 @@ def unit_files(stream: FragmentStream, plan, packed, expected_words, color_width
     frag_of, ops = light_ops(stream)
     op_width = record_width("light_op", cfg)
     op_words = pack("light_op", cfg, ops)
-    normal_words = pack("normal_fragment", cfg, stream.fragments, first=plan.first, normal=_normals(stream))
+    normal_words = pack("normal_fragment", cfg, stream.fragments, end=plan.end, normal=_normals(stream))
     loop = _unit(LightLoop(cfg), "gbump_light_loop", {
         "frag.hex": hex_lines(normal_words, record_width("normal_fragment", cfg)),
         "state.hex": hex_lines(packed.state, record_width("bump_state", cfg)),

@@ -2,8 +2,8 @@
 
 :func:`export_vectors` writes, for one fragment stream:
 
-- ``frag.hex``, ``state.hex``: the payloads in sending order (``first`` bit
-  set on each triangle's first fragment; one state record per triangle sent);
+- ``frag.hex``, ``state.hex``: the payloads in sending order (``end`` bit
+  set on each triangle's last fragment; one state record per triangle sent);
 - ``loads.hex``: the table selections, one 64-bit record per load: bits
   0–31 the fragment index it comes before, 32–47 the power table, 48–63 the
   palette (``ffff``: that table keeps its contents);
@@ -96,10 +96,10 @@ def export_vectors(stream: FragmentStream, out, stalls: StallPattern, source: st
                  ) if len(plan.load_at) else None
     pixels = pack("pixel", cfg, stream.fragments)
     frag_width = ports["frag__payload"]["width"]
-    first_bit = next(f["offset"] for f in ports["frag__payload"]["fields"] if f["name"] == "first")
+    end_bit = next(f["offset"] for f in ports["frag__payload"]["fields"] if f["name"] == "end")
     sizes = VectorSizes(
         module=MODULE_NAME, fragments=len(stream.fragments), states=len(packed.state), loads=len(plan.load_at),
-        frag_width=frag_width, first_bit=first_bit, state_width=ports["state__payload"]["width"],
+        frag_width=frag_width, end_bit=end_bit, state_width=ports["state__payload"]["width"],
         color_width=ports["color__payload"]["width"],
         color_fields=tuple((color_fields[c].offset, color_fields[c].width) for c in "rgb"),
         **_table_sizes(cfg, stream, ports))

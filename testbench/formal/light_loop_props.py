@@ -1,19 +1,18 @@
 """Formal harness of :class:`gbump.hdl.light_loop.LightLoop`.
 
 Free inputs: the ``state`` and ``frag`` streams (any payloads) and
-``ops.ready``. Assumed: both input streams keep the stream rules. The
-harness keeps its own record of the bump state and of the fragment it
-expects in the loop (the sequencing rule of ``docs/rtl.md``: one op per
-enabled slot, lowest first; one op with k = 0 when none is enabled or the
-fragment is skipped) and asserts:
+``ops.ready``. Assumed: both input streams keep the stream rules (a payload
+stays on its port until its transfer). The harness keeps its own count of
+the slots the head fragment still has to issue (the sequencing rule of
+``docs/rtl.md``: one op per enabled slot, lowest first; one op with k = 0
+when none is enabled or the fragment is skipped) and asserts:
 
 - the op stream keeps the stream rules;
-- a first fragment is taken together with exactly one bump state, any other
-  fragment without one;
-- one op sequence per fragment, in order: a fragment is taken only when the
-  previous one's last op leaves, ops are offered exactly while a fragment is
-  held, ``first``/``last`` bracket each sequence;
-- each op carries its fragment's normal, Gouraud colour and texel, and the
+- ops are offered exactly while a fragment and a bump state are offered;
+- a fragment is taken exactly with its last op, and the bump state exactly
+  with the last op of a fragment that ends its triangle;
+- ``first``/``last`` bracket each fragment's op sequence;
+- each op carries the fragment's normal, Gouraud colour and texel, and the
   slot's vectors (or vertex vectors), colours and k (k = 0 for the lone op of a
   fragment without a light), so no light is skipped, repeated or reordered.
 """
@@ -60,52 +59,44 @@ class LightLoopProperties(wiring.Component):
         frag_in = stream_rule(m, unit.frag, Assume, "frag")
         op_out = stream_rule(m, unit.ops, Assert, "ops")
 
-        # The harness's own record: the bump state, the held fragment, the slots to go.
-        bump = Signal(state_layout(cfg))
-        held = Signal(normal_fragment_layout(cfg))
-        holding = Signal()
+        # The harness's own record of the head fragment: its first op left, the slots to go.
+        started = Signal()
         remaining = Signal(n)
-        first_op = Signal()
-        frag = unit.frag.p
-        m.d.comb += Assert(state_in == (frag_in & frag.first), "a bump state not taken with a first fragment")
-        enable = Mux(frag.first, unit.state.p.enable, bump.enable)
+        frag, bump = unit.frag.p, unit.state.p
+        enable = bump.enable
         if cfg.skip_unperturbed:
             normal = frag.normal
             flat = (normal[0] == 0) & (normal[1] == 0) & (normal[2] == cfg.normal_one - 1)
             enable = Mux(flat, 0, enable)
         if cfg.unit_switch:
             enable = Mux(Cat(*(frag[f"{unit}_off"] for unit in cfg.units)).all(), 0, enable)
-        with m.If(state_in):
-            m.d.sync += bump.eq(unit.state.p)
-
-        later = remaining & (remaining - 1)
+        mask = Mux(started, remaining, enable)
+        later = mask & (mask - 1)
         op = unit.ops.p
         m.d.comb += [
-            Assert(unit.ops.valid == holding, "ops offered while no fragment is held, or none while one is"),
-            Assert(~frag_in | ~holding | (op_out & (later == 0)), "a fragment taken before the previous one's last op"),
+            Assert(unit.ops.valid == (unit.frag.valid & unit.state.valid),
+                   "ops offered without a fragment and a bump state, or none with both"),
+            Assert(frag_in == (op_out & (later == 0)), "a fragment not taken exactly with its last op"),
+            Assert(state_in == (frag_in & frag.end), "a bump state not taken exactly with its triangle's last op"),
         ]
         with m.If(unit.ops.valid):
             m.d.comb += [
-                Assert(op.first == first_op, "first does not mark a fragment's first op"),
+                Assert(op.first == ~started, "first does not mark a fragment's first op"),
                 Assert(op.last == (later == 0), "last does not mark a fragment's last op"),
-                Assert(op.normal.as_value() == held.normal.as_value(), "an op with another fragment's normal"),
-                Assert(op.gouraud.as_value() == held.gouraud.as_value(), "an op with another fragment's colour"),
-                Assert(op.texel.as_value() == held.texel.as_value(), "an op with another fragment's texel"),
-                Assert(op.k == _lowest(remaining, [bump.lights[i].k for i in range(n)], 0), "an op with the wrong k"),
+                Assert(op.normal.as_value() == frag.normal.as_value(), "an op with another fragment's normal"),
+                Assert(op.gouraud.as_value() == frag.gouraud.as_value(), "an op with another fragment's colour"),
+                Assert(op.texel.as_value() == frag.texel.as_value(), "an op with another fragment's texel"),
+                Assert(op.k == _lowest(mask, [bump.lights[i].k for i in range(n)], 0), "an op with the wrong k"),
             ]
             for name, _ in bump.lights.shape().elem_shape:
                 if name != "k":
                     values = [bump.lights[i][name].as_value() for i in range(n)]
-                    with m.If(remaining != 0):
-                        m.d.comb += Assert(op[name].as_value() == _lowest(remaining, values, values[0]),
+                    with m.If(mask != 0):
+                        m.d.comb += Assert(op[name].as_value() == _lowest(mask, values, values[0]),
                                            f"an op with the wrong slot's {name}")
 
-        with m.If(frag_in):
-            m.d.sync += [held.eq(frag), remaining.eq(enable), first_op.eq(1), holding.eq(1)]
-        with m.Elif(op_out):
-            m.d.sync += [remaining.eq(later), first_op.eq(0)]
-            with m.If(later == 0):
-                m.d.sync += holding.eq(0)
+        with m.If(op_out):
+            m.d.sync += [remaining.eq(later), started.eq(later != 0)]
         return m
 
 

@@ -27,8 +27,9 @@ class PackedStream:
 
     Attributes
     ----------
-    frag : (N, words) every fragment, with its ``first`` bit
+    frag : (N, words) every fragment, with its ``end`` bit
     first : uint8 (N,)
+        The fragment is its triangle's first (the drivers' rule for offering ``state``).
     state : (S, words) the bump states in :attr:`DrivePlan.state_rows` order
     power : (tables, entries, words) the power tables (one dummy row without the unit)
     palette : (palettes, entries, words) the palettes (one dummy row in direct mode)
@@ -55,7 +56,7 @@ class PackedStream:
 def pack_stream(stream: FragmentStream, plan: DrivePlan) -> PackedStream:
     cfg = stream.cfg
     first = plan.first.astype(np.uint8)
-    frag = pack("fragment", cfg, stream.fragments, first=first)
+    frag = pack("fragment", cfg, stream.fragments, end=plan.end)
     # Every triangle is packed, so that an error names its index; the sent ones are driven.
     state = pack("bump_state", cfg, stream.triangles)[plan.state_rows]
     power = np.zeros((1, 1, 1), dtype=np.uint32)

@@ -69,7 +69,11 @@ class DrivePlan:
     Attributes
     ----------
     first : bool ndarray (N,)
-        The fragment is its triangle's first: it carries the ``state`` record.
+        The fragment is its triangle's first: the driver offers the triangle's
+        ``state`` record from this fragment's offer on.
+    end : bool ndarray (N,)
+        The fragment is its triangle's last (its ``end`` bit): the RTL takes
+        the ``state`` record with its last light cycle.
     state_rows : int ndarray (S,)
         Triangle index of each ``state`` record sent, in order (triangles
         without fragments are never sent).
@@ -82,6 +86,7 @@ class DrivePlan:
     """
 
     first: np.ndarray
+    end: np.ndarray
     state_rows: np.ndarray
     load_at: np.ndarray
     load_power: np.ndarray
@@ -104,13 +109,15 @@ def plan_stream(stream: FragmentStream) -> DrivePlan:
     t = stream.fragments["triangle"].astype(np.int64)
     first = np.ones(len(t), dtype=bool)
     first[1:] = t[1:] != t[:-1]
+    end = np.ones(len(t), dtype=bool)
+    end[:-1] = first[1:]
     starts = np.flatnonzero(first)
     rows = t[starts]
     no_load = np.full(len(rows), -1, dtype=np.int64)
     power = _changes(stream.triangles["power_table"][rows]) if cfg.specular_unit else no_load
     palette = _changes(stream.triangles["palette"][rows]) if cfg.normal_source == "palette" else no_load
     loads = (power >= 0) | (palette >= 0)
-    return DrivePlan(first, rows, starts[loads], power[loads], palette[loads])
+    return DrivePlan(first, end, rows, starts[loads], power[loads], palette[loads])
 
 
 def _changes(selection):

@@ -12,13 +12,14 @@ would, with one independent process per port:
 - the **state** process offers the bump-state records in triangle order as a
   stream of its own, each at a random moment after the previous record's
   transfer — early (before its first fragment is offered), with it, or
-  late — and holds it until ``valid && ready`` ("One state per triangle");
+  late — and holds it until ``valid && ready``, which comes with the last
+  light cycle of the triangle's last fragment ("One state per triangle");
 - the **colour** process takes one colour per fragment, withholding
   ``ready`` at random, and checks that none follows the last.
 
 :func:`reference_run` records the cycle of every transfer, so that a test can
 check the doc's timing claims too: in direct mode a state record transfers in
-the cycle of its first fragment, in palette mode at least one cycle later.
+the cycle of its triangle's last fragment, in palette mode at least one cycle later.
 """
 
 from __future__ import annotations
@@ -51,8 +52,8 @@ class ReferenceRun:
         The colour of every fragment, in stream order.
     frag_cycles, state_cycles, color_cycles : int ndarray
         The cycle of each transfer on ``frag``, ``state`` and ``color``.
-    first : bool ndarray (N,)
-        The fragment is its triangle's first.
+    first, end : bool ndarray (N,)
+        The fragment is its triangle's first, its last.
     cycles : int
         The cycle of the last colour, plus one.
     """
@@ -62,6 +63,7 @@ class ReferenceRun:
     state_cycles: np.ndarray
     color_cycles: np.ndarray
     first: np.ndarray
+    end: np.ndarray
     cycles: int
 
 
@@ -150,7 +152,7 @@ def reference_run(stream: FragmentStream, seed: int = 0, stall: float = 0.3,
     if len(seen["state"]) != len(states):
         raise EngineError(f"reference driver: the RTL took {len(seen['state'])} bump states, not {len(states)}")
     return ReferenceRun(packed.colors_from_ints(seen["colors"]), np.array(seen["frag"]), np.array(seen["state"]),
-                        np.array(seen["color"]), first, seen["color"][-1] + 1 if seen["color"] else 0)
+                        np.array(seen["color"]), first, plan.end.astype(bool), seen["color"][-1] + 1 if seen["color"] else 0)
 
 
 async def _offer(ctx, port, payload, tick, cycle):
