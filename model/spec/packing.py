@@ -35,24 +35,25 @@ def pack(kind: str, cfg: EngineConfig, records, **columns) -> np.ndarray:
     """
     what = kind.replace("_", " ")
     fields = leaves(kind, cfg)
-    count = None
-    words = None
+    columns_of_words = None
     for leaf in fields:
         source = columns[leaf.field] if leaf.field in columns else _column(records, leaf.field, what)
         value = np.asarray(source)[(slice(None),) + leaf.index].astype(np.int64)
-        if words is None:
-            count = len(value)
-            words = np.zeros((count, words_for(record_width(kind, cfg))), dtype=np.uint64)
+        if columns_of_words is None:
+            # Word-major, so that each word a field lands in is one contiguous column.
+            columns_of_words = np.zeros((words_for(record_width(kind, cfg)), len(value)), dtype=np.uint64)
         lowest, highest = (-(1 << (leaf.width - 1)), (1 << (leaf.width - 1)) - 1) if leaf.signed else (0, (1 << leaf.width) - 1)
-        bad = (value < lowest) | (value > highest)
-        if np.any(bad):
-            i = int(np.argmax(bad))
+        if len(value) and (value.min() < lowest or value.max() > highest):
+            i = int(np.argmax((value < lowest) | (value > highest)))
             kind_of = "signed" if leaf.signed else "unsigned"
             raise GbumpError(f"{what} {i}: field {leaf.name} = {int(value[i])} does not fit {leaf.width} {kind_of} bits")
-        put_bits(words, value, leaf.offset, leaf.width)
-    if words is None:
+        put_bits(columns_of_words.T, value, leaf.offset, leaf.width)
+    if columns_of_words is None:
         raise GbumpError(f"{what}: the configuration gives this record no fields")
-    return words.astype(np.uint32)
+    words = np.empty(columns_of_words.shape[::-1], dtype=np.uint32)
+    for word, column in enumerate(columns_of_words):
+        words[:, word] = column
+    return words
 
 
 def _column(records, name, what):
@@ -75,11 +76,13 @@ def unpack(kind: str, cfg: EngineConfig, words) -> dict:
 def put_bits(words, value, offset: int, width: int) -> None:
     """OR the low ``width`` bits of each ``value`` (int64, two's complement) into bits
     ``offset``.. of each row of ``words`` ((N, words) uint64 holding 32-bit words)."""
-    bits = (np.asarray(value, dtype=np.int64) & ((1 << width) - 1)).astype(np.uint64)
+    bits = (np.asarray(value, dtype=np.int64) & ((1 << width) - 1)).view(np.uint64)
     for word in range(offset // 32, (offset + width - 1) // 32 + 1):
         shift = word * 32 - offset   # where this word's bit 0 sits in the value
         part = bits >> np.uint64(shift) if shift >= 0 else bits << np.uint64(-shift)
-        words[:, word] |= part & np.uint64(0xFFFF_FFFF)
+        if width - shift > 32:   # the value's bits reach past this word
+            part &= np.uint64(0xFFFF_FFFF)
+        words[:, word] |= part
 
 
 def get_bits(words, offset: int, width: int, signed: bool = False) -> np.ndarray:

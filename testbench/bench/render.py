@@ -12,7 +12,7 @@ float on the CPU — through moderngl/EGL. In one run, on ``bench-torus``:
   shading the visible fragments; assets prepared once, median of
   ``--frames``), and its stages;
 - the whole ``gbump render`` process (median of three, after one that fills
-  the asset cache), start-up and imports included;
+  the asset, bound and bytecode caches), start-up and imports included;
 - ``gbump cosim`` at the same size as a whole process: fragment-light cycles
   per second end to end, first with the model's stream cached from an
   earlier run (the repeated co-simulation) and the RTL's share of it;
@@ -112,6 +112,15 @@ def time_process(size: int, runs: int = 3):
     return {"process_s": statistics.median(times), "runs_s": times}
 
 
+def _warm_environment() -> dict:
+    """This process's environment for a warm child: Python's bytecode cache written and read, as
+    an installed ``gbump`` runs. Without it (``PYTHONDONTWRITEBYTECODE`` set) every child compiles
+    each of the project's modules again, a few tenths of a second that no user's run spends."""
+    env = dict(os.environ)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    return env
+
+
 def _child(command):
     """(wall seconds, peak resident bytes, stdout) of one child process.
 
@@ -120,7 +129,7 @@ def _child(command):
     """
     with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
         start = time.perf_counter()
-        child = subprocess.Popen(command, stdout=out, stderr=err, text=True)
+        child = subprocess.Popen(command, stdout=out, stderr=err, text=True, env=_warm_environment())
         _, status, usage = os.wait4(child.pid, 0)
         seconds = time.perf_counter() - start
         child.returncode = code = os.waitstatus_to_exitcode(status)
