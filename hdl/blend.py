@@ -28,8 +28,10 @@ def blend_latency(cfg) -> int:
 class BlendingUnit(wiring.Component):
     """The diffuse and specular blending units of section 4, sharing one pipeline.
 
-    Each op (one light of one fragment) flows through five register stages,
-    six with interpolated vectors (:func:`blend_latency`):
+    Each op (one light of one fragment) flows through four register stages,
+    five with interpolated vectors (:func:`blend_latency`), and the colour of
+    a fragment's last op through a fifth stage whose register is the
+    consumer's (the output buffer's):
 
     0. (interpolated vectors only) each interpolated L or H from its three
        vertex vectors and the fragment's weights, nine products per vector;
@@ -45,7 +47,8 @@ class BlendingUnit(wiring.Component):
        the specular sum and the final saturation.
 
     Stage 5 sees only each fragment's ``last`` op. The whole pipeline
-    advances together, whenever the output register is free or being read;
+    advances together, whenever stage 4 holds no final sums or the consumer
+    takes their colour;
     that keeps the power table's read register and the accumulators in step
     with the ops. Only the units the configuration has are elaborated.
 
@@ -193,15 +196,14 @@ class BlendingUnit(wiring.Component):
 
         # The last stage: both halves of ``combine_fixed`` in one, the sums onto the Gouraud
         # colour, the texture modulation and the specular sum: one colour-wide multiplier between
-        # adders, about as deep as stage 1's dot product (a wider multiplier and two adders).
-        with m.If(advance):
-            m.d.sync += self.color.valid.eq(s4.valid)
-            for c, name in enumerate(("r", "g", "b")):
-                lit = stages.lit_colour(cfg, s4.gouraud[c], sum_of(s4, "diffuse", c), sum_of(s4, "specular", c))
-                colour = stages.final_colour(cfg, lit, s4.texel[c], sum_of(s4, "specular", c))
-                m.d.sync += self.color.p[name].eq(colour)
+        # adders, about as deep as stage 1's dot product (a wider multiplier and two adders). Its
+        # register is the consumer's: the colour leaves while the sums are held.
+        m.d.comb += self.color.valid.eq(s4.valid)
+        for c, name in enumerate(("r", "g", "b")):
+            lit = stages.lit_colour(cfg, s4.gouraud[c], sum_of(s4, "diffuse", c), sum_of(s4, "specular", c))
+            colour = stages.final_colour(cfg, lit, s4.texel[c], sum_of(s4, "specular", c))
+            m.d.comb += self.color.p[name].eq(colour)
 
-        registers.append(self.color)
         self._stage_count = len(registers)
         m.d.comb += self.busy.eq(Cat(*(reg.valid for reg in registers)).any())
         return m

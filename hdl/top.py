@@ -21,8 +21,9 @@ def fragment_latency(cfg) -> int:
     """Cycles from a fragment's transfer on ``frag`` to its colour's ``color.valid``, one light.
 
     Each further enabled light adds one cycle. The stages: the palette read
-    (palette mode), the blending unit (one stage more with interpolated
-    vectors), the output buffer; the light loop issues a fragment's first op
+    (palette mode), the blending unit's registers (one stage more with
+    interpolated vectors), the output buffer, whose register holds the
+    blending unit's last stage, the combine; the light loop issues a fragment's first op
     in the cycle the fragment reaches it.
     """
     return (cfg.normal_source == "palette") + blend_latency(cfg) + 1

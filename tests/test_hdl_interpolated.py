@@ -158,9 +158,9 @@ def test_one_light_per_clock_and_the_documented_latency():
     result = check(stream)
     lights = np.array([bin(int(p)).count("1") for p in patterns])
     busy = int(np.sum(np.maximum(lights, 1)) * per_triangle)
-    # The interpolation is one register stage in front of the blending unit's five.
-    assert fragment_latency(cfg) == fragment_latency(SMALL) + 1 == 8
-    assert blend_latency(cfg) == blend_latency(SMALL) + 1 == 6
+    # The interpolation is one register stage in front of the blending unit's four.
+    assert fragment_latency(cfg) == fragment_latency(SMALL) + 1 == 7
+    assert blend_latency(cfg) == blend_latency(SMALL) + 1 == 5
     # Both tables loaded side by side, then one op per cycle with no bubble, then the latency.
     assert result.counters["load_cycles"] == cfg.power_entries
     assert result.cycles == cfg.power_entries + busy + fragment_latency(cfg)

@@ -265,6 +265,6 @@ def test_blending_unit_latency_and_one_op_per_cycle():
 
     simulate(m, producer, consumer)
     # The first op is offered in cycle 0 and transfers then; its colour is valid `latency` cycles later,
-    # the count of the unit's own registers: five of them.
-    assert blend.latency == 5
+    # the count of the unit's own registers: four of them (the colour leaves from the last).
+    assert blend.latency == 4
     assert out["cycles"] == list(range(blend.latency, blend.latency + count))
