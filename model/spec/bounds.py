@@ -101,7 +101,8 @@ class SpecularProfile(NamedTuple):
     up: np.ndarray
     down: np.ndarray
     # The same errors as functions of the fixed fs: per cell of the grid (interpolation), or per
-    # entry (the nearest entry: the fixed fs is one of the entries, least = most).
+    # entry (the nearest entry: the fixed fs is one of the entries, least = most), and the range
+    # of the float fs there (the cell's, or the float fs that read the entry).
     fixed: tuple = ()
 
     @property
@@ -173,13 +174,14 @@ def _specular_profile(cfg: EngineConfig, shininess: float, dot_error: float) -> 
         down = f(np.minimum(b, mids[bottom + 1] + reach)) - values[bottom]
         least_read, most_read = values[bottom], values[top]
         # Entry k is read for float x within ``reach`` of its step [mids[k], mids[k + 1]).
-        per_entry = (values, values, values - f(mids[:-1] - reach), f(mids[1:] + reach) - values)
+        below, above = f(mids[:-1] - reach), f(mids[1:] + reach)
+        per_entry = (values, values, values - below, above - values, below, above)
     shift = cfg.power_data_bits - 1 + cfg.power_weight_frac - cfg.intensity_frac_bits
     rounding = 2.0 ** -(cfg.intensity_frac_bits + 1) if shift > 0 and s != 0 else 0.0
     widen = lambda e: np.maximum(e, 0.0) * (1 + _EPS) + rounding + _EPS  # noqa: E731
     least_fixed, most_fixed, up, down = np.maximum(least_read - rounding, 0.0), most_read + rounding, widen(up), widen(down)
-    fixed = (least_fixed, most_fixed, up, down) if per_entry is None else (
-        per_entry[0], per_entry[1], widen(per_entry[2]), widen(per_entry[3]))
+    fixed = (least_fixed, most_fixed, up, down, f(a), f(b)) if per_entry is None else (
+        per_entry[0], per_entry[1], widen(per_entry[2]), widen(per_entry[3]), per_entry[4], per_entry[5])
     return SpecularProfile(f(a), f(b), least_fixed, most_fixed, up, down, fixed)
 
 
@@ -225,59 +227,87 @@ def _range_max(values, first, last):
     return out
 
 
-def _envelope(least, most, bound):
+def _envelope(least, most, bound, other, above):
     """The error at intensity v is at most the largest bound of the intervals whose intensity
     range [least, most] holds v: a step function of v, as its value on each of ``_BINS``
     intervals of v. ``least`` and ``most`` are non-decreasing (the grid's order), so the
-    intervals that meet a bin are a contiguous run of the grid: a range maximum."""
+    intervals that meet a bin are a contiguous run of the grid: a range maximum.
+
+    ``other`` = (least, most): the other side's intensity range on each interval. An error
+    that puts the other side ``above`` v is at most that side's largest value less v (the
+    run's last interval, less the bin's start), else v less its least (the bin's end less
+    the run's first): at low intensity a large error cannot occur.
+    """
     edges = np.linspace(0.0, 1.0, _BINS + 1)
     # Bin j holds v in [edges[j], edges[j+1]) (the last one also 1.0 and above).
     first = np.searchsorted(most, edges[:-1], "left")
     last = np.searchsorted(least, edges[1:], "left") - 1
     last[-1] = len(least) - 1
-    values = np.where(last >= first, _range_max(bound, first, last), 0.0)
+    meets = last >= first
+    first_, last_ = np.minimum(first, len(least) - 1), np.clip(last, 0, len(least) - 1)
+    top = np.append(edges[1:-1], max(1.0, float(most[-1])))
+    cap = other[1][last_] - edges[:-1] if above else top - other[0][first_]
+    values = np.where(meets, np.minimum(_range_max(bound, first, last), np.maximum(cap, 0.0) * (1 + _EPS) + _EPS), 0.0)
     return edges[:-1], values
 
 
-def _sum_error(kinds, color_error):
-    """Error of a sum of light terms ``Σ I_j c_j`` under ``Σ I_j c_j <= budget``, as a function of the budget.
+# The grid of Lagrange multipliers (per unit of budget) over which the sums' bounds are least.
+_LAMBDAS = np.concatenate([[0.0], np.geomspace(1e-7, 10.0, 600)])
+
+
+def _sum_dual(kinds, color_error, lambdas=_LAMBDAS):
+    """The dual of the error of a sum of light terms ``Σ I_j c_j`` under ``Σ I_j c_j <= budget``,
+    per multiplier λ: the error is at most ``λ·budget + dual(λ)`` for every λ >= 0.
 
     ``kinds`` lists, per light, its intensity error as a step function of the
     intensity (``(v, e)``: at most ``e[i]`` on ``[v[i], v[i+1])``). A term
     errs by at most ``E(I) (c + e_c) + e_c I`` (``e_c`` the colour's
-    quantization). For any λ >= 0 the sum's error is at most
-    ``λ·budget + Σ_j max over (c, I) of [term_j - λ c I]`` (the constraint's
-    Lagrangian); the least over a grid of λ is the bound. Each light's error
-    so counts only as far as its intensity and colour fit under the budget:
-    n lights near fs = 1 saturate the sum long before each reaches its worst.
+    quantization); ``dual(λ) = Σ_j max over (c, I) of [term_j - λ c I]``
+    (the constraint's Lagrangian). Each light's error so counts only as far as
+    its intensity and colour fit under the budget: n lights near fs = 1
+    saturate the sum long before each reaches its worst.
     """
-    lambdas = np.concatenate([[0.0], np.geomspace(1e-7, 10.0, 600)])[:, None]
+    lambdas = lambdas[:, None]
     dual = np.zeros(len(lambdas))
-    for v, e in kinds:
+    # Lights of one kind share the list's entry: each distinct one is evaluated once.
+    counts = {}
+    for kind in kinds:
+        counts[id(kind)] = (kind, counts.get(id(kind), (kind, 0))[1] + 1)
+    for (v, e), count in counts.values():
         # The term is linear in c, and in I between steps: both ends of every step.
         v, e = np.concatenate([v, np.append(v[1:], 1.0)]), np.concatenate([e, e])
         lit = (e * (1 + color_error) + color_error * v - lambdas * v).max(axis=1)    # c = 1
         dark = (e * color_error + color_error * v).max()                            # c = 0
-        dual += np.maximum(lit, dark)
-    return lambda budget: float((lambdas[:, 0] * budget + dual).min()) if kinds else 0.0
+        dual += count * np.maximum(lit, dark)
+    return dual
 
 
-def _saturating_sum_error(kinds, color_error):
-    """The error of ``min(Σ, 1)``: ``kinds(side, sign)`` lists the lights' errors of one sign
-    (``"up"``: fixed above float, ``"down"``) as step functions of the intensity of one side.
+def _least(dual, lambdas=_LAMBDAS):
+    """The bound ``min over λ of λ·budget + dual(λ)``, as a function of the budget."""
+    return lambda budget: float((lambdas * budget + dual).min())
 
-    With S the float sum and S' the fixed one: if both are at most 1.0, an
-    error up (S' > S) is at most the bound of either side for budget 1, the
-    fixed side's the tighter where a light's fixed fs runs far above its float
-    one (a coarse table at high shininess: the fixed sum fills first), and an
-    error down the same. If only S' exceeds 1.0, the error ε = 1 - S is at most
-    S' - S, an error up under the float budget S = 1 - ε, so ε is at most the
-    crossing of ε and that bound (bisection); only S above 1.0: the same with
-    errors down under the fixed budget. Both above 1.0: no error.
+
+def _sum_error(kinds, color_error):
+    """Error of a sum of light terms under ``Σ I_j c_j <= budget``, as a function of the budget
+    (:func:`_sum_dual`)."""
+    return _least(_sum_dual(kinds, color_error)) if kinds else (lambda budget: 0.0)
+
+
+def _saturating_error(bounds):
+    """The error of ``min(u, 1)`` against ``min(u', 1)`` (float u, fixed u'), from
+    ``bounds[side, sign]``: the error of one sign (``"up"``: fixed above float,
+    ``"down"``) under a budget on one side's u (``"float"``, ``"fixed"``), as a
+    function of the budget.
+
+    If both are at most 1.0, an error up is at most the bound of either side
+    for budget 1, the fixed side's the tighter where a light's fixed fs runs
+    far above its float one (a coarse table at high shininess: the fixed sum
+    fills first), and an error down the same. If only u' exceeds 1.0, the
+    error ε = 1 - u is at most u' - u, an error up under the float budget
+    u = 1 - ε, so ε is at most the crossing of ε and that bound (bisection);
+    only u above 1.0: the same with errors down under the fixed budget. Both
+    above 1.0: no error.
     """
-    bounds = {(side, sign): _sum_error(kinds(side, sign), color_error)
-              for side in ("float", "fixed") for sign in ("up", "down")}
-
     def crossing(bound):
         lo, hi = 0.0, min(bound(1.0), 1.0)
         for _ in range(40):
@@ -287,6 +317,43 @@ def _saturating_sum_error(kinds, color_error):
 
     within = max(min(bounds["float", sign](1.0), bounds["fixed", sign](1.0)) for sign in ("up", "down"))
     return min(1.0, max(within, crossing(bounds["float", "up"]), crossing(bounds["fixed", "down"])))
+
+
+def _saturating_sum_error(kinds, color_error):
+    """The error of ``min(Σ, 1)``: ``kinds(side, sign)`` lists the lights' errors of one sign
+    as step functions of the intensity of one side (:func:`_saturating_error`)."""
+    return _saturating_error({(side, sign): _sum_error(kinds(side, sign), color_error)
+                              for side in ("float", "fixed") for sign in ("up", "down")})
+
+
+# The joint output bound takes λ <= 1 only: its saturated cases (docs/numerics.md) need it.
+_JOINT = _LAMBDAS[_LAMBDAS <= 1.0]
+
+
+def _output_error(diffuse_kinds, specular_kinds, color_error, rounding):
+    """The error of the paper order's output ``min(min(C_g + D, 1)·T + S, 1)``, both sums at once.
+
+    With u = L·T + S (L the lit colour) and u' its fixed value (three roundings
+    of at most ``rounding`` each: lit, texture product, output), the error up
+    under ``u <= budget`` is at most, for every λ in [0, 1],
+    ``λ·budget + T·(dual_D(λ) + r) + r + dual_S(λ) + r``: the Lagrangian of
+    the one budget both sums share, the diffuse sum's dual scaled by T <= 1
+    (C_g >= 0 only helps). Under the fixed budget the roundings count
+    ``(1 - λ)`` times. Saturations as in :func:`_saturating_error`; the lit
+    colour's own clamp keeps each case within the same terms for λ <= 1.
+    """
+    def bound(side, sign):
+        dual = _sum_dual(diffuse_kinds(side, sign), color_error, _JOINT) \
+            + _sum_dual(specular_kinds(side, sign), color_error, _JOINT)
+        dual = dual + 3 * rounding * ((1 - _JOINT) if side == "fixed" else 1.0)
+        return _least(dual, _JOINT)
+
+    return _saturating_error({(side, sign): bound(side, sign)
+                              for side in ("float", "fixed") for sign in ("up", "down")})
+
+
+def _with_k(envelope, k_error):
+    return envelope[0], envelope[1] + k_error
 
 
 def _constant(error):
@@ -326,29 +393,33 @@ def fragment_error_bound(cfg: EngineConfig, shininess: float, lights: int | None
     diffuse_term = diffuse + k_error + half_color + (diffuse + k_error) * half_color if cfg.diffuse_unit else 0.0
     specular_term = (specular + k_error) * (1 + half_color) + half_color if cfg.specular_unit else 0.0
 
-    def coupled(diffuse_lights, specular_lights):
-        # Each light's error of one sign as a function of one side's intensity.
-        least, most, up, down = profile.fixed
-        sides = {("float", "up"): (profile.least, profile.most, profile.up),
-                 ("float", "down"): (profile.least, profile.most, profile.down),
-                 ("fixed", "up"): (least, most, up), ("fixed", "down"): (least, most, down)}
+    # Each light's error of one sign as a function of one side's intensity.
+    least, most, up, down, least_float, most_float = profile.fixed
+    floats, fixeds = (profile.least, profile.most), (least, most)
+    # Per side and sign: the side's intensity range, the error, the other side's range and whether
+    # that error puts the other side above (fixed above float is an error up).
+    sides = {("float", "up"): (floats, profile.up, (profile.least_fixed, profile.most_fixed), True),
+             ("float", "down"): (floats, profile.down, (profile.least_fixed, profile.most_fixed), False),
+             ("fixed", "up"): (fixeds, up, (least_float, most_float), False),
+             ("fixed", "down"): (fixeds, down, (least_float, most_float), True)}
+    envelopes = {key: _with_k(_envelope(*own, error, other, above), k_error)
+                 for key, (own, error, other, above) in sides.items()}
 
-        def kinds(side, sign):
-            lo, hi, error = sides[side, sign]
-            errors = _envelope(lo, hi, error + k_error)
-            return [_constant(diffuse + k_error)] * diffuse_lights + [errors] * specular_lights
-
-        return _saturating_sum_error(kinds, half_color)
+    def lights(diffuse_lights, specular_lights):
+        return lambda side, sign: ([_constant(diffuse + k_error)] * diffuse_lights
+                                   + [envelopes[side, sign]] * specular_lights)
 
     n_d, n_s = n * cfg.diffuse_unit, n * cfg.specular_unit
     if cfg.pipeline_order == "diffuse-texture-specular":
-        diffuse_sum = coupled(n_d, 0)
-        specular_sum = coupled(0, n_s)
+        diffuse_sum = _saturating_sum_error(lights(n_d, 0), half_color)
+        specular_sum = _saturating_sum_error(lights(0, n_s), half_color)
         lit = diffuse_sum + half_color
         textured = lit + half_color
-        output = textured + (specular_sum + half_color if cfg.specular_unit else 0.0)
+        # Both sums share the output's budget: bound together, never above the stages' sum.
+        output = min(textured + (specular_sum + half_color if cfg.specular_unit else 0.0),
+                     _output_error(lights(n_d, 0), lights(0, n_s), half_color, half_color))
     else:
-        diffuse_sum = coupled(n_d, n_s)
+        diffuse_sum = _saturating_sum_error(lights(n_d, n_s), half_color)
         specular_sum = 0.0
         lit = diffuse_sum + half_color
         textured = lit + half_color

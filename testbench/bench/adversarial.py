@@ -29,7 +29,7 @@ import numpy as np
 
 from gbump.model.config import EngineConfig
 from gbump.model.spec.bounds import fragment_error_bound, specular_profile
-from gbump.model.spec.fixedpoint import decode_signed, signed_code, signed_scale
+from gbump.model.spec.fixedpoint import decode_signed, round_shift, signed_code, signed_scale
 from gbump.model.spec.fragment import (diffuse_intensity, dot_value, fragment_stage_fixed, fragment_stage_float,
                                        power_address, raw_dot, specular_intensity)
 from gbump.model.spec.power_table import power_table
@@ -143,12 +143,14 @@ def specular_search(cfg: EngineConfig, shininess: float, size: int, rng) -> floa
     return float(np.abs(err).max())
 
 
-def _worst_light_at(cfg, shininess, target, size, rng, sign, fill=False):
+def _worst_light_at(cfg, shininess, target, size, rng, sign, fill=False, diffuse=0.0):
     """Normal and half vector whose fs error (of ``sign``) is largest with a float fs of at most ``target``.
 
     ``fill``: instead, the one whose fs on the side ``sign`` favours reaches ``target`` (the fixed
     fs for ``sign > 0``, the float one otherwise) while the other side's is least: m such lights
-    just saturate one side's sum and leave the other's as low as it can be.
+    just saturate one side's sum and leave the other's as low as it can be. ``diffuse``: also
+    the best by that score plus ``diffuse`` times the normal's error across itself (what a
+    grazing light's fd errs by, for no intensity).
     """
     x = target ** (1.0 / shininess) if shininess else 1.0
     # Errors along the normal matter near B·H = 1, errors across it near B·H = 0.
@@ -164,6 +166,10 @@ def _worst_light_at(cfg, shininess, target, size, rng, sign, fill=False):
     else:
         score = np.where(exact <= target, sign * err, -np.inf)
     best = np.argsort(-score)[:8]
+    if diffuse:
+        error = _error(cfg, normals)
+        across = np.linalg.norm(error - np.einsum("ij,ij->i", error, normals)[:, None] * normals, axis=1)
+        best = np.concatenate([best, np.argsort(-(score + diffuse * across))[:8]])
     return normals[best], halves[best], exact[best]
 
 
@@ -179,12 +185,15 @@ def output_search(cfg: EngineConfig, shininess: float, lights: int, size: int, r
     # Where one light errs most (below fs = 1 for s < 1: x**s is steep near 0).
     profile = specular_profile(cfg, shininess, fragment_error_bound(cfg, shininess, 1).dot)
     peak = float(profile.least[np.argmax(profile.bound)]) if shininess else 1.0
+    # And grazing (B·H a few normal LSBs): at low shininess the error there costs no intensity.
+    graze = (4.0 / signed_scale(cfg.normal_bits)) ** shininess
     targets = lambda m: [(t, False) for t in sorted({min(1.0, 1.0 / m), min(1.0, 0.95 / m),  # noqa: E731
-                                                        min(1.0, 1.02 * peak + 1e-4)})] + [(1.0 / m, True)]
+                                                        min(1.0, 1.02 * peak + 1e-4), graze})] + [(1.0 / m, True)]
     for sign in (-1.0, 1.0):
         for m in range(1, lights + 1):
             for target, fill in targets(m):
-                normals, halves, _ = _worst_light_at(cfg, shininess, target, size, rng, sign, fill)
+                normals, halves, _ = _worst_light_at(cfg, shininess, target, size, rng, sign, fill,
+                                                     lights / m * cfg.diffuse_unit)
                 worst = max(worst, _output_variants(cfg, shininess, lights, m, normals, halves, sign, size, rng))
     return worst
 
@@ -202,23 +211,44 @@ def _output_variants(cfg, shininess, n, m, normals, halves, sign, size, rng):
     normal, half = normals[pick], halves[pick]
     tri = np.zeros(count, dtype=float_triangle_dtype(cfg))
     worst = np.arange(n) < m
-    tri["half"] = np.where(worst[None, :, None], half[:, None, :], normal[:, None, :])
-    # Full incidence, grazing, or anywhere between (a fraction for the roundings to meet).
+    if cfg.specular_unit:
+        tri["half"] = np.where(worst[None, :, None], half[:, None, :], normal[:, None, :])
+    # Full incidence, grazing, or anywhere between (a fraction for the roundings to meet); or
+    # tilted along the normal's error (its sign), grazing (each light errs most for no
+    # intensity) or anywhere, with colours that make the sums round most.
     cosine = rng.choice([1.0, 1e-3, -1.0], count, p=[0.5, 0.1, 0.4])
     cosine = np.where(cosine < 0, rng.random(count), cosine)
-    tri["light"] = np.where((cosine == 1.0)[:, None], normal,
-                            _tilted(normal, rng.normal(size=normal.shape), cosine))[:, None, :]
+    aligned = rng.random(count) < 0.5
+    graze = rng.uniform(-1.0, 1.0, count) * 4.0 / signed_scale(cfg.normal_bits)
+    toward = np.where(aligned[:, None], sign * _error(cfg, normal), rng.normal(size=normal.shape))
+    cosine = np.where(aligned, np.where(rng.random(count) < 0.5, graze, rng.random(count)), cosine)
+    light = np.where((cosine == 1.0)[:, None], normal, _tilted(normal, toward, cosine))
+    light[aligned] = _erring_light(cfg, normal[aligned], toward[aligned], cosine[aligned], sign, rng)
+    if cfg.diffuse_unit:
+        tri["light"] = light[:, None, :]
     top = cmax if sign > 0 else cmax - 1
-    spec = np.where(worst[None, :], _beside(top, sign, cmax), _beside(1 if sign > 0 else 0, sign, cmax))
-    tri["specular_color"] = np.broadcast_to(spec[:, :, None], (count, n, 3))
+    spec = np.where(worst[None, :], top, 1 if sign > 0 else 0) + np.zeros((count, 1), np.int64)
     # Small codes (the specular sum fills the output), or large ones whose sum, on a Gouraud
     # code below it, lands on a lit colour that the texel's product rounds most.
     small = rng.integers(1 if sign > 0 else 0, 3, (count, 1))
     large = cmax - rng.integers(0, cmax // (2 * n) + 1, (count, 1)) // 1
     diffuse = np.where(rng.random((count, 1)) < 0.5, small, np.maximum(large // n, 1))
-    tri["diffuse_color"] = np.broadcast_to(_beside(diffuse, sign, cmax)[:, :, None], (count, n, 3))
     if not cfg.specular_unit:
-        tri["diffuse_color"] = _beside(np.floor(rng.random((count, 1, 1)) * cmax / n), sign, cmax)
+        diffuse = np.floor(rng.random((count, 1)) * cmax / n).astype(np.int64)
+    # The aligned triangles' colours: the ones whose sum rounds most the way of ``sign``, within a
+    # share of the output (the rest is left to the other sum and the Gouraud colour).
+    share = rng.choice([1.0, 0.5, 0.25, 0.1, 0.02], count)
+    fd_fixed, fd_float = _intensities(cfg, shininess, normal, light, diffuse=True)
+    diffuse[aligned, 0] = _rounding_colour(cfg, n * fd_fixed, n * fd_float, 0, 0, share, sign)[aligned]
+    fs_fixed, fs_float = _intensities(cfg, shininess, normal, half)
+    dark_fixed, dark_float = _intensities(cfg, shininess, normal, normal)
+    dark = spec[:, -1] if m < n else np.zeros(count, np.int64)
+    colour = _rounding_colour(cfg, m * fs_fixed, m * fs_float, (n - m) * dark_fixed * dark,
+                              (n - m) * dark_float * _float_colour(dark, sign, cmax), 1.0 - share, sign)
+    spec[aligned] = np.where(worst[None, :], colour[:, None], spec)[aligned]
+    for unit, codes in (("specular", spec), ("diffuse", diffuse)):
+        if unit in cfg.units:
+            tri[f"{unit}_color"] = np.broadcast_to(_beside(codes, sign, cmax)[:, :, None], (count, n, 3))
     tri["k"] = 1.0
     tri["enable"] = (1 << n) - 1
     tri["shininess"] = shininess
@@ -230,10 +260,52 @@ def _output_variants(cfg, shininess, n, m, normals, halves, sign, size, rng):
     frag["normal"] = np.repeat(normal, codes, axis=0)
     texel = rng.choice([cmax, cmax - 1, cmax - 1, cmax - 2], count)
     texel = np.where(rng.random(count) < 0.25, rng.integers(cmax // 2, cmax + 1, count), texel)
+    # A texel a few codes below full rounds most on a small lit colour, leaving the output's room.
+    texel = np.where(aligned & (rng.random(count) < 0.5), cmax - rng.integers(1, 25, count), texel)
     frag["texel"] = (np.repeat(texel, codes) / cmax)[:, None]
     frag["gouraud"] = (np.tile(np.arange(codes), count) / cmax)[:, None]
     floats = FloatFragmentStream(cfg, tri, frag)
     return float(np.abs(fragment_stage_fixed(quantize_stream(floats)) - fragment_stage_float(floats) * cmax).max())
+
+
+def _erring_light(cfg, normals, toward, cosines, sign, rng, tries=32):
+    """Per normal, of ``tries`` light vectors tilted towards ``toward`` near B·L = ``cosines``
+    (and jittered, for the light's own rounding), the one whose fd errs most the way of ``sign``."""
+    count = len(normals)
+    jitter = rng.normal(size=(count * tries, 3)) * rng.choice([0.0, 1e-3, 1e-2], (count * tries, 1))
+    spread = rng.uniform(-1.0, 1.0, count * tries) * 2.0 / signed_scale(cfg.normal_bits)
+    lights = _tilted(np.repeat(normals, tries, axis=0), np.repeat(toward, tries, axis=0) + jitter,
+                     np.clip(np.repeat(cosines, tries) + spread, -1.0, 1.0))
+    fixed, exact = _intensities(cfg, 0.0, np.repeat(normals, tries, axis=0), lights, diffuse=True)
+    score = (sign * (fixed / cfg.intensity_one - exact)).reshape(count, tries)
+    return lights.reshape(count, tries, 3)[np.arange(count), np.argmax(score, axis=1)]
+
+
+def _intensities(cfg, shininess, normals, vectors, diffuse=False):
+    """One light's fixed intensity (codes of U1.f) and float intensity at each (normal, vector)."""
+    if diffuse:
+        dot = raw_dot(signed_code(normals, cfg.normal_bits), signed_code(vectors, cfg.vector_bits))
+        return diffuse_intensity(cfg, dot), np.clip(np.einsum("ij,ij->i", normals, vectors), 0, 1)
+    err, exact = _specular_errors(cfg, shininess, normals, vectors)
+    return np.rint((err + exact) * cfg.intensity_one).astype(np.int64), exact
+
+
+def _float_colour(code, sign, cmax):
+    """The float colour (in codes) of :func:`_beside`."""
+    return _beside(code, sign, cmax) * cmax
+
+
+def _rounding_colour(cfg, fixed, exact, fixed_rest, exact_rest, share, sign):
+    """Per row, the colour code c whose sum ``fixed·c + fixed_rest`` (U1.f intensity codes times
+    colour codes), rounded to a code and saturated, errs most the way of ``sign`` against the float sum
+    ``exact·c' + exact_rest`` (c' the float colour half an LSB beside c), with the float sum at
+    most ``share`` of full colour."""
+    cmax, f = cfg.color_max, cfg.intensity_frac_bits
+    codes = np.arange(cmax + 1)[None, :]
+    fixed_sum = np.minimum(round_shift(fixed[:, None] * codes + np.asarray(fixed_rest)[..., None], f), cmax)
+    exact_sum = exact[:, None] * _float_colour(codes, sign, cmax) + np.asarray(exact_rest, dtype=float)[..., None]
+    score = np.where(exact_sum <= share[:, None] * cmax, sign * (fixed_sum - exact_sum), -np.inf)
+    return np.argmax(score, axis=1)
 
 
 def search_all(cfg: EngineConfig, shininess: float, lights, size: int, seed: int = 0) -> dict:
