@@ -18,7 +18,9 @@ tests run a small one, ``make verify`` a large one.
 - ``output_search``: n copies of the worst light at the intensity where n
   of them fill the sum, full light colours half an LSB beside a code,
   diffuse lights at grazing and full incidence, the texel and the Gouraud
-  colour at their rounding corners.
+  colour at their rounding corners; on half the triangles the roundings
+  lined up: the diffuse light along the normal's error, colours whose sums
+  round most, texels a few codes below full.
 """
 
 from __future__ import annotations
@@ -179,7 +181,8 @@ def output_search(cfg: EngineConfig, shininess: float, lights: int, size: int, r
     The bound's worst case: m lights at their worst intensity error where m of
     them fill the sum (full colour), the other n - m "dark" (fs = 1, a colour
     half an LSB beside code 0 or 1), every diffuse light at full incidence
-    with a colour half an LSB beside a small code, all errors one way.
+    with a colour half an LSB beside a small code, or grazing along the
+    normal's error with a full one, all errors one way.
     """
     worst = 0.0
     # Where one light errs most (below fs = 1 for s < 1: x**s is steep near 0).
