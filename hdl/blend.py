@@ -38,11 +38,11 @@ class BlendingUnit(wiring.Component):
     1. B·L and B·H, exact;
     2. clamp and round to U1.f (diffuse), power-table address (specular; the
        table's read register is this stage's register, beside the address's
-       interpolation weight), k saturated to 1.0;
-    3. (interpolating power tables) the interpolation between two entries, and
-       modulation by k (0 for a unit the fragment switches off, ``unit_switch``);
-    4. multiplication by the light's colour and accumulation, diffuse and
-       specular apart; ``first`` restarts the sums;
+       interpolation weight);
+    3. (interpolating power tables) the interpolation between two entries;
+       0 for a unit the fragment switches off (``unit_switch``);
+    4. multiplication by the light's colour (k folded in by the host) and
+       accumulation, diffuse and specular apart; ``first`` restarts the sums;
     5. ``combine_fixed``: the sums onto the Gouraud colour, texture modulation,
        the specular sum and the final saturation.
 
@@ -100,7 +100,7 @@ class BlendingUnit(wiring.Component):
         return blend_latency(self._cfg)
 
     def elaborate(self, platform):
-        # Each unit's values carry its name: `diffuse_dot`, `specular_modulated`, ...
+        # Each unit's values carry its name: `diffuse_dot`, `specular_intensity`, ...
         # An absent unit has no fields, so nothing of it is elaborated.
         m = Module()
         cfg = self._cfg
@@ -144,8 +144,8 @@ class BlendingUnit(wiring.Component):
         if interpolated_vectors(cfg):
             op = _interpolation_stage(cfg, register, op, op_valid)
             op_valid = op.valid
-        s1 = register("dot", {**carried, "k": cfg.k_bits, **{f"{unit}_dot": dot for unit in units}}, {
-            "valid": op_valid, **{key: op[key] for key in carried if key != "valid"}, "k": op.k,
+        s1 = register("dot", {**carried, **{f"{unit}_dot": dot for unit in units}}, {
+            "valid": op_valid, **{key: op[key] for key in carried if key != "valid"},
             **{f"{unit}_dot": stages.raw_dot(op.normal, op[VECTOR_OF[unit]]) for unit in units},
         })
 
@@ -159,9 +159,9 @@ class BlendingUnit(wiring.Component):
             m.d.comb += [self.power_en.eq(advance), self.power_addr.eq(address[w:])]
             if w:
                 weight = {"specular_weight": address[:w]}
-        s2 = register("intensity", {**carried, "k": cfg.k_bits, **{key: intensity for key in fd},
+        s2 = register("intensity", {**carried, **{key: intensity for key in fd},
                                     **{key: len(value) for key, value in weight.items()}},
-                      {**carry(s1), "k": stages.saturate_k(cfg, s1.k), **fd, **weight})
+                      {**carry(s1), **fd, **weight})
 
         def intensity_of(unit):
             if unit == "diffuse":
@@ -170,14 +170,14 @@ class BlendingUnit(wiring.Component):
                 return stages.specular_intensity(cfg, self.power_data, self.power_next, s2.specular_weight)
             return stages.specular_intensity(cfg, self.power_data)
 
-        def modulated(unit):
-            value = stages.modulate_k(cfg, intensity_of(unit), s2.k)
+        def switched_intensity(unit):
+            value = intensity_of(unit)
             return stages.switch_off(value, s2[f"{unit}_off"]) if unit in switched else value
 
         # The off bits end at stage 3's multiplexers; the rest travels on.
         onward = {key: shape for key, shape in carried.items() if not key.endswith("_off")}
-        s3 = register("modulated", {**onward, **{f"{unit}_modulated": intensity for unit in units}}, {
-            **{key: s2[key] for key in onward}, **{f"{unit}_modulated": modulated(unit) for unit in units},
+        s3 = register("term_intensity", {**onward, **{f"{unit}_intensity": intensity for unit in units}}, {
+            **{key: s2[key] for key in onward}, **{f"{unit}_intensity": switched_intensity(unit) for unit in units},
         })
 
         # Stage 4 holds the running sums; its `valid` marks them final (the fragment's last light added).
@@ -190,7 +190,7 @@ class BlendingUnit(wiring.Component):
                 for unit in units:
                     for c in range(3):
                         acc = s4[f"{unit}_sum"][c]
-                        term = s3[f"{unit}_modulated"] * s3[f"{unit}_color"][c]
+                        term = s3[f"{unit}_intensity"] * s3[f"{unit}_color"][c]
                         m.d.sync += acc.eq(Mux(s3.first, 0, acc) + term)
         clear_valid(s4)
 

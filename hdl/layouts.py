@@ -50,7 +50,7 @@ def rgb_layout(cfg: EngineConfig) -> data.ArrayLayout:
 
 
 def state_layout(cfg: EngineConfig) -> data.StructLayout:
-    """One triangle's bump state: ``lights[i]`` holds slot i's vectors, colours and k; then ``enable``.
+    """One triangle's bump state: ``lights[i]`` holds slot i's vectors and colours (k folded in); then ``enable``.
 
     An interpolated vector is its three vertex vectors (``half_vertex``) in
     place of the triangle's one (``half``).
@@ -72,7 +72,7 @@ def op_layout(cfg: EngineConfig) -> data.StructLayout:
     """One light cycle from the light loop to the blending unit.
 
     ``first``/``last`` bracket the light cycles of one fragment. A fragment
-    without an enabled light is one cycle with ``k = 0``, which makes every
+    without an enabled light is one cycle of black colours, which makes every
     term zero. An interpolated vector travels as its three vertex vectors,
     with the fragment's ``bary``; the blending unit interpolates it.
     """

@@ -23,8 +23,9 @@ class LightLoop(wiring.Component):
     between fragments or triangles). A fragment issues one op per enabled
     light slot, lowest slot first; disabled slots cost nothing, and a fragment
     without an enabled light (or skipped as unperturbed, or switching every
-    unit off) issues one op with ``k = 0``. An interpolated vector leaves as
-    the slot's three vertex vectors beside the fragment's weights.
+    unit off) issues one op with black colours, which zeroes every term. An
+    interpolated vector leaves as the slot's three vertex vectors beside the
+    fragment's weights.
 
     Parameters
     ----------
@@ -92,14 +93,16 @@ class LightLoop(wiring.Component):
         ]
         # The fields of the lowest slot still to issue, case by case (the last slot the
         # default, so the cases cover any n): fewer gates than the part-select `lights[slot]`.
-        k = Signal(cfg.k_bits)
+        # No slot left means the fragment had no light: its one op's colours are black, so
+        # every term is 0 (k is folded into the colours; this costs the multiplexer's enable).
+        colours = [f"{unit}_color" for unit in cfg.units]
         with m.Switch(slot):
             for i in range(n):
                 with (m.Case(i) if i < n - 1 else m.Default()):
                     light = state.p.lights[i]
-                    m.d.comb += [k.eq(light.k), *(ops.p[name].eq(light[name]) for name, _ in light.shape() if name != "k")]
-        # No light left means the fragment had none: k = 0 zeroes every term.
-        m.d.comb += ops.p.k.eq(Mux(mask.any(), k, 0))
+                    m.d.comb += [ops.p[name].eq(light[name]) for name, _ in light.shape() if name not in colours]
+                    with m.If(mask.any()):
+                        m.d.comb += [ops.p[name].eq(light[name]) for name in colours]
 
         issue = ops.valid & ops.ready
         m.d.comb += [

@@ -16,7 +16,7 @@ from gbump.model.config import EngineConfig
 
 __all__ = [
     "round_shift", "mul_unorm", "at_most", "positive_part", "raw_dot", "dot_value", "diffuse_intensity",
-    "power_address", "log_position", "specular_intensity", "interpolate_power", "saturate_k", "modulate_k",
+    "power_address", "log_position", "specular_intensity", "interpolate_power",
     "switch_off", "sum_onto", "lit_colour", "final_colour", "interpolate_vector",
 ]
 
@@ -150,19 +150,8 @@ def interpolate_power(cfg: EngineConfig, entry, following, weight) -> Value:
     return round_shift(mixed.as_unsigned(), cfg.power_data_bits - 1 + w - cfg.intensity_frac_bits)[:cfg.intensity_bits]
 
 
-def saturate_k(cfg: EngineConfig, k) -> Value:
-    """k codes above 1.0 saturate to 1.0."""
-    return at_most(k, cfg.k_one)[:cfg.k_bits]
-
-
-def modulate_k(cfg: EngineConfig, intensity, k_saturated) -> Value:
-    """``round(I · k)`` in U1.f, for k already saturated (at most 1.0: the result fits U1.f)."""
-    product = Value.cast(intensity) * k_saturated
-    return round_shift(product, cfg.k_bits - 1)[:cfg.intensity_bits]
-
-
 def switch_off(intensity, off) -> Value:
-    """The unit's modulated intensity, 0 where the fragment switches the unit off: one AND per bit."""
+    """The unit's intensity, 0 where the fragment switches the unit off: one AND per bit."""
     intensity = Value.cast(intensity)
     return Mux(off, 0, intensity)[:len(intensity)]
 

@@ -16,7 +16,7 @@ from pathlib import Path
 from gbump.model.errors import ConfigError
 from gbump.model.files import input_file, write_text
 
-__all__ = ["EngineConfig", "UNITS", "require_config", "NORMAL_SOURCES", "PIPELINE_ORDERS", "VECTOR_MODES", "POWER_INTERPS",
+__all__ = ["EngineConfig", "UNITS", "REMOVED_FIELDS", "require_config", "NORMAL_SOURCES", "PIPELINE_ORDERS", "VECTOR_MODES", "POWER_INTERPS",
            "POWER_ADDRESSINGS"]
 
 NORMAL_SOURCES = ("palette", "direct")
@@ -38,6 +38,13 @@ def _choice(choices, doc):
     return field(default=None, metadata={"kind": "choice", "choices": choices, "doc": doc})
 
 
+# Fields of older configuration files that no longer exist, and why: a file that sets one is refused
+# by name rather than as an unknown key.
+REMOVED_FIELDS = {
+    "k_bits": "the host folds each light's spot/attenuation factor k into the slot's colours, "
+              "so the engine holds no k",
+}
+
 # The two blending units of section 4, in pipeline order; ``<unit>_unit`` says which an engine has.
 UNITS = ("diffuse", "specular")
 
@@ -53,7 +60,6 @@ _DEFAULTS = {
     "power_interp": "linear",
     "power_addressing": "linear",
     "power_weight_bits": 7,
-    "k_bits": 9,
     "color_bits": 8,
     "diffuse_unit": True,
     "specular_unit": True,
@@ -90,7 +96,6 @@ class EngineConfig:
     power_interp: str = _choice(POWER_INTERPS, "power-table read: the nearest entry, or linear between two adjacent ones")
     power_addressing: str = _choice(POWER_ADDRESSINGS, "power-table address: linear in B·H, or log (octaves of 1 - B·H)")
     power_weight_bits: int = _int(1, 12, "fraction bits of the interpolation weight (power_interp = linear)")
-    k_bits: int = _int(2, 17, "spot/attenuation factor k width, unsigned, 1.0 = 2**(bits-1)")
     color_bits: int = _int(4, 12, "colour channel width, unsigned, 1.0 = 2**bits - 1")
     diffuse_unit: bool = _bool("elaborate the diffuse blending unit")
     specular_unit: bool = _bool("elaborate the specular blending unit and power table")
@@ -191,10 +196,6 @@ class EngineConfig:
         return 1 << (self.power_data_bits - 1)
 
     @property
-    def k_one(self) -> int:
-        return 1 << (self.k_bits - 1)
-
-    @property
     def color_max(self) -> int:
         return (1 << self.color_bits) - 1
 
@@ -243,6 +244,9 @@ class EngineConfig:
             data = data["engine"]
         known = {f.name: f for f in dataclasses.fields(cls)}
         for key, value in data.items():
+            if key in REMOVED_FIELDS:
+                raise ConfigError(f"{source}: key '{key}' is no longer a configuration field: "
+                                  f"{REMOVED_FIELDS[key]}; delete the line")
             if key not in known:
                 raise ConfigError(f"{source}: unknown key '{key}' (known keys: {', '.join(known)})")
             try:

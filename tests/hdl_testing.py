@@ -135,7 +135,6 @@ def code_stream(cfg: EngineConfig, seed: int, triangles: int, per_triangle, *, e
                half=signed(cfg.vector_bits, (triangles, n, 3)),
                diffuse_color=unsigned(cfg.color_max, (triangles, n, 3)),
                specular_color=unsigned(cfg.color_max, (triangles, n, 3)),
-               k=unsigned((1 << cfg.k_bits) - 1, (triangles, n)),
                enable=rng.integers(0, 1 << n, triangles) if enables is None else enables,
                power_table=rng.integers(0, tables, triangles),
                palette=rng.integers(0, palettes, triangles))

@@ -50,15 +50,15 @@ def test_second_bound_comes_from_disk_equal_to_the_derivation(tmp_path, monkeypa
 
     monkeypatch.setenv("GBUMP_CACHE", str(tmp_path))
     cfg = EngineConfig()
-    fresh = bound_cache.stage_bounds(cfg, 8.0, 2, unit_k=False)
-    assert fresh == fragment_error_bound(cfg, 8.0, 2, unit_k=False)
+    fresh = bound_cache.stage_bounds(cfg, 8.0, 2)
+    assert fresh == fragment_error_bound(cfg, 8.0, 2)
     bound_cache._cached.cache_clear()
 
     def refuse(*args, **kwargs):
         raise AssertionError("derived again")
 
     monkeypatch.setattr(bound_cache, "fragment_error_bound", refuse)
-    again = bound_cache.stage_bounds(cfg, 8.0, 2, unit_k=False)
+    again = bound_cache.stage_bounds(cfg, 8.0, 2)
     assert again == fresh and isinstance(again.lights, int)
     assert list((tmp_path / "bounds").glob("*.npz"))
     bound_cache._cached.cache_clear()

@@ -84,6 +84,8 @@ def test_toml_flat_keys_accepted():
     ("[engine]\nnormal_source = 'map'", "f.toml: key 'normal_source': must be one of 'palette', 'direct', not 'map'"),
     ("[engine]\ndiffuse_unit = false\nspecular_unit = false", "f.toml: EngineConfig needs at least one of"),
     ("[engine\n", "f.toml: not valid TOML"),
+    ("[engine]\nk_bits = 9", "f.toml: key 'k_bits' is no longer a configuration field: the host folds each light's "
+                             "spot/attenuation factor k into the slot's colours, so the engine holds no k; delete the line"),
 ])
 def test_toml_errors_name_file_and_key(text, message):
     with pytest.raises(ConfigError) as e:

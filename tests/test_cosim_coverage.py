@@ -53,17 +53,12 @@ def test_bins_follow_the_configuration():
         assert quiet.coverage[name] == 0
 
 
-@pytest.mark.parametrize("field", ["lights_used_0", "k_saturate"])
+@pytest.mark.parametrize("field", ["lights_used_0", "lights_used_1"])
 def test_a_bin_counts_what_it_names(field):
     engine = verilator("default")
     stream = stress_stream(engine.cfg, 500, 20, seed=6)
-    if field == "lights_used_0":
-        stream.triangles["enable"] = 0
-        expected = len(stream.fragments)
-    else:
-        stream.triangles["k"] = engine.cfg.k_one + 1
-        stream.triangles["enable"] = 1
-        expected = len(stream.fragments)
+    stream.triangles["enable"] = 0 if field == "lights_used_0" else 1
+    expected = len(stream.fragments)
     report = cosim_stream(engine, stream)
     assert report.equal
     assert report.coverage[field] == expected

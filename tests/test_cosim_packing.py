@@ -48,13 +48,12 @@ def test_every_record_round_trips_across_word_boundaries(kind, cfg):
 def test_packing_matches_a_reference_integer():
     cfg = EngineConfig(n_lights=1, specular_unit=False, normal_source="direct")
     record = {"light": np.array([[[-3, 5, 2]]]), "diffuse_color": np.array([[[200, 0, 7]]]),
-              "k": np.array([[256]]), "enable": np.array([1])}
+              "enable": np.array([1])}
     (value,) = as_ints(pack("bump_state", cfg, record))
-    vb, cb, kb = cfg.vector_bits, cfg.color_bits, cfg.k_bits
+    vb, cb = cfg.vector_bits, cfg.color_bits
     expected = ((-3) & (2**vb - 1)) | (5 << vb) | (2 << 2 * vb)
     expected |= (200 | 7 << 2 * cb) << 3 * vb
-    expected |= 256 << (3 * vb + 3 * cb)
-    expected |= 1 << (3 * vb + 3 * cb + kb)
+    expected |= 1 << (3 * vb + 3 * cb)
     assert value == expected
 
 
@@ -70,11 +69,11 @@ def test_a_value_out_of_its_field_is_an_error_naming_record_index_and_field():
         pack("color", CFG, {"r": colours["g"], "g": colours["g"]})
 
 
-def test_a_k_code_past_its_width_is_reported_with_the_triangle():
+def test_a_colour_code_past_its_width_is_reported_with_the_triangle():
     stream, _ = random_stream(CFG, 50, 4, seed=1)
-    stream.triangles["k"][2, 1] = 1 << CFG.k_bits
-    with pytest.raises(GbumpError, match=rf"^bump state 2: field lights\[1\]\.k = {1 << CFG.k_bits} "
-                                         rf"does not fit {CFG.k_bits} unsigned bits$"):
+    stream.triangles["specular_color"][2, 1, 2] = 1 << CFG.color_bits
+    with pytest.raises(GbumpError, match=rf"^bump state 2: field lights\[1\]\.specular_color\[2\] = {1 << CFG.color_bits} "
+                                         rf"does not fit {CFG.color_bits} unsigned bits$"):
         pack_stream(stream, plan_stream(stream))
 
 

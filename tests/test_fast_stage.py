@@ -17,38 +17,35 @@ CONFIGS = [
     EngineConfig(),
     EngineConfig(normal_source="direct", skip_unperturbed=True, pipeline_order="texture-blend"),
     EngineConfig(n_lights=2, specular_unit=False, normal_source="direct"),
-    EngineConfig(n_lights=3, diffuse_unit=False, k_bits=4),
+    EngineConfig(n_lights=3, diffuse_unit=False),
     EngineConfig(half_vector="interpolated", light_vector="interpolated", normal_source="direct"),
     EngineConfig(unit_switch=True, skip_unperturbed=True, n_lights=3),
 ]
 SUBSETS = [paths for r in range(len(FAST_PATHS) + 1) for paths in itertools.combinations(FAST_PATHS, r)]
 
 
-def shape_stream(stream, rng, dark, black, unit_k):
-    """Triangles with every light off, black light colours and k at 1.0 (just below, at, above), at random."""
+def shape_stream(stream, rng, dark, black):
+    """Triangles with every light off and black light colours (k = 0 among them), at random."""
     cfg, tri = stream.cfg, stream.triangles
     tri["enable"][rng.random(len(tri)) < dark] = 0
     for name in ("diffuse_color", "specular_color"):
-        blacked = rng.random(tri["k"].shape) < black
+        blacked = rng.random((len(tri), cfg.n_lights)) < black
         if name in tri.dtype.names:  # the colours of the units the engine has
             tri[name][blacked] = 0
-    ones = rng.random(tri["k"].shape) < unit_k
-    tri["k"][ones] = cfg.k_one + rng.integers(-1, 2, np.count_nonzero(ones))
     return stream
 
 
 @settings(max_examples=30, deadline=None)
 @given(config=st.integers(0, len(CONFIGS) - 1), seed=st.integers(0, 2**16), dark=st.floats(0, 1),
-       black=st.floats(0, 1), unit_k=st.floats(0, 1), paths=st.sampled_from(SUBSETS),
-       extreme=st.booleans())
-def test_the_fast_stage_is_the_specification(config, seed, dark, black, unit_k, paths, extreme):
+       black=st.floats(0, 1), paths=st.sampled_from(SUBSETS), extreme=st.booleans())
+def test_the_fast_stage_is_the_specification(config, seed, dark, black, paths, extreme):
     cfg = CONFIGS[config]
     rng = np.random.default_rng(seed)
     if "interpolated" in (cfg.half_vector, cfg.light_vector):
         stream = stress_stream(cfg, 600, 12, seed=seed)
     else:
         stream = code_stream(cfg, seed, 12, rng.integers(0, 90, 12), extreme=extreme, palettes=2)
-    shape_stream(stream, rng, dark, black, unit_k)
+    shape_stream(stream, rng, dark, black)
     expected_stats, stats = {}, {}
     expected = fragment_stage_fixed(stream, expected_stats)
     assert np.array_equal(fragment_stage_fast(stream, stats, paths), expected)
@@ -58,23 +55,22 @@ def test_the_fast_stage_is_the_specification(config, seed, dark, black, unit_k, 
 
 @pytest.mark.parametrize("cfg", CONFIGS[:3], ids=["default", "direct-skip", "diffuse"])
 def test_the_work_left_out_is_counted_per_fragment(cfg):
-    stream = shape_stream(stress_stream(cfg, 3000, 60, seed=5), np.random.default_rng(1), 0.2, 0.3, 0.5)
+    stream = shape_stream(stress_stream(cfg, 3000, 60, seed=5), np.random.default_rng(1), 0.2, 0.3)
     work = fast_path_work(stream)
     t = stream.fragments["triangle"]
     tri = stream.triangles
     blends = ~unlit_fragments(stream)
     units = [n for n, on in (("diffuse_color", cfg.diffuse_unit), ("specular_color", cfg.specular_unit)) if on]
-    evaluated = unit_k = black = 0
+    evaluated = black = 0
     for j in range(len(t)):   # one fragment at a time: the plain reading of each shortcut
         for i in range(cfg.n_lights):
             if blends[j] and tri["enable"][t[j]] >> i & 1:
                 evaluated += len(units)
-                unit_k += len(units) * int(tri["k"][t[j], i] >= cfg.k_one)
                 black += sum(int(not tri[n][t[j], i].any()) for n in units)
     assert work["specification"] == len(t) * cfg.n_lights * len(units)
     assert work["enabled_only"] == work["specification"] - evaluated
-    assert work["unit_k"] == unit_k and work["black_colour"] == black
-    assert min(work["enabled_only"], work["unit_k"], work["black_colour"]) > 0
+    assert work["black_colour"] == black
+    assert min(work["enabled_only"], work["black_colour"]) > 0
 
 
 def test_an_unknown_shortcut_is_refused():

@@ -16,7 +16,7 @@ from gbump.testbench.simulation.stimulus import random_stream, unit
 CONFIGS = [
     EngineConfig(normal_source="direct"),
     EngineConfig(normal_source="direct", normal_bits=6, vector_bits=8, intensity_frac_bits=8,
-                 power_addr_bits=6, power_data_bits=7, k_bits=5),
+                 power_addr_bits=6, power_data_bits=7),
     EngineConfig(normal_source="direct", normal_bits=16, vector_bits=16, power_addr_bits=10,
                  intensity_frac_bits=14, power_data_bits=12, pipeline_order="texture-blend"),
 ]
@@ -133,7 +133,7 @@ def aligned_diffuse_stream(cfg, count, rng):
     normals, lights = normals[keep][:count], lights[keep][:count]
     count = len(normals)
     tri = fill("bump_state", np.zeros(count, dtype=float_triangle_dtype(cfg)), light=lights[:, None, :],
-               half=(0.0, 0.0, 1.0), diffuse_color=(cfg.color_max - 0.5 - 1e-6) / cfg.color_max, k=1.0,
+               half=(0.0, 0.0, 1.0), diffuse_color=(cfg.color_max - 0.5 - 1e-6) / cfg.color_max,
                enable=(1 << n) - 1, shininess=1.0)
     frag = np.zeros(count, dtype=float_fragment_dtype(cfg))
     frag["triangle"] = np.arange(count)
@@ -161,7 +161,7 @@ def rounding_diffuse_stream(cfg, count, rng):
     codes, texels = cmax + 1, np.array([cmax, cmax - 1, cmax - 2, cmax - 3])
     per = codes * len(texels)
     tri = fill("bump_state", np.zeros(count, dtype=float_triangle_dtype(cfg)), light=lights[:, None, :],
-               half=(0.0, 0.0, 1.0), k=1.0, enable=(1 << n) - 1, shininess=1.0)
+               half=(0.0, 0.0, 1.0), enable=(1 << n) - 1, shininess=1.0)
     tri["diffuse_color"] = ((rng.integers(1, 4, count) - 0.5 + 1e-6) / cmax)[:, None, None]
     frag = np.zeros(count * per, dtype=float_fragment_dtype(cfg))
     frag["triangle"] = np.repeat(np.arange(count), per)

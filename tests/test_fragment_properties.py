@@ -16,7 +16,6 @@ configs = st.builds(
     normal_bits=st.integers(6, 12),
     vector_bits=st.integers(8, 16),
     power_addr_bits=st.integers(3, 8),
-    k_bits=st.integers(2, 10),
     color_bits=st.integers(4, 10),
     pipeline_order=st.sampled_from(["diffuse-texture-specular", "texture-blend"]),
     skip_unperturbed=st.booleans(),
@@ -26,7 +25,7 @@ configs = st.builds(
 
 def any_codes_stream(cfg, seed, fragments=64, extreme=False):
     """Arbitrary codes in every field, across each field's whole range (not only what
-    the geometry stage would send): normals down to -2**(nb-1), k up to 2**kb - 1."""
+    the geometry stage would send): normals down to -2**(nb-1)."""
     rng = np.random.default_rng(seed)
     n, t = cfg.n_lights, 4
     lo_v, hi_v = -(1 << (cfg.vector_bits - 1)), (1 << (cfg.vector_bits - 1)) - 1
@@ -37,7 +36,6 @@ def any_codes_stream(cfg, seed, fragments=64, extreme=False):
     top = cfg.color_max
     tri["diffuse_color"] = top if extreme else rng.integers(0, top + 1, (t, n, 3))
     tri["specular_color"] = top if extreme else rng.integers(0, top + 1, (t, n, 3))
-    tri["k"] = rng.integers(0, 1 << cfg.k_bits, (t, n))
     tri["enable"] = rng.integers(0, 1 << n, t)
     tri["power_table"] = rng.integers(0, 2, t)
     tables = rng.integers(0, 1 << cfg.power_data_bits, (2, cfg.power_entries))
@@ -75,8 +73,6 @@ def test_monotonic_in_light_intensity(cfg, seed, light, channel, gain):
     for field in ("diffuse_color", "specular_color"):
         c = stream.triangles[field][:, light, channel].astype(np.int64)
         stream.triangles[field][:, light, channel] = np.minimum(c + gain, cfg.color_max)
-    k = stream.triangles["k"][:, light].astype(np.int64)
-    stream.triangles["k"][:, light] = np.minimum(k + gain, (1 << cfg.k_bits) - 1)
     after = fragment_stage_fixed(stream).astype(np.int64)
     assert np.all(after >= before)
 

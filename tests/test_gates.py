@@ -19,7 +19,7 @@ pytestmark = pytest.mark.xdist_group("gates")
 
 # A small engine: the same units as the paper's, narrow enough to synthesize in seconds.
 SMALL = EngineConfig(n_lights=1, normal_bits=6, vector_bits=6, intensity_frac_bits=6, power_addr_bits=4,
-                     power_data_bits=5, k_bits=4, color_bits=4, palette_index_bits=3)
+                     power_data_bits=5, color_bits=4, palette_index_bits=3)
 
 
 class RegisteredXor(wiring.Component):

@@ -40,7 +40,7 @@ BOTH = {"half_vector": "interpolated", "light_vector": "interpolated"}
 
 # Narrow widths make a one-code difference of an interpolated vector reach the colour.
 NARROW = EngineConfig(n_lights=2, normal_bits=6, vector_bits=5, intensity_frac_bits=6, power_addr_bits=3,
-                      power_data_bits=5, k_bits=4, color_bits=6, interp_frac_bits=8, normal_source="direct")
+                      power_data_bits=5, color_bits=6, interp_frac_bits=8, normal_source="direct")
 
 CONFIGS = {
     "half-palette": SMALL.replace(half_vector="interpolated"),
@@ -232,7 +232,7 @@ def test_lint_of_the_default_widths_interpolated_is_clean(tmp_path):
 def test_synthesis_of_an_interpolated_configuration_leaves_no_latch(tmp_path):
     # Narrow widths: the same structure (eighteen interpolation products) in a fifth of the time.
     cfg = EngineConfig(n_lights=1, normal_source="direct", power_addr_bits=4, vector_bits=8, interp_frac_bits=8,
-                       normal_bits=8, color_bits=6, intensity_frac_bits=8, power_data_bits=6, k_bits=6, **BOTH)
+                       normal_bits=8, color_bits=6, intensity_frac_bits=8, power_data_bits=6, **BOTH)
     verilog_path, _ = generate_verilog(cfg, tmp_path)
     result = run_synth(verilog_path)
     assert result.ok, result.output[-3000:]

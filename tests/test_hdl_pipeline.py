@@ -21,7 +21,7 @@ CONFIGS = {
     "minimal": EngineConfig(n_lights=1, specular_unit=False, normal_source="direct"),
     "specular-classic-skip": EngineConfig(n_lights=3, diffuse_unit=False, normal_source="direct",
                                           pipeline_order="texture-blend", skip_unperturbed=True,
-                                          power_addr_bits=5, k_bits=5),
+                                          power_addr_bits=5),
     "palette-skip": SMALL.replace(skip_unperturbed=True, n_lights=2, color_bits=6, power_data_bits=7),
     "interpolated-power": SMALL.replace(power_interp="linear", power_weight_bits=5),
     "log-power": SMALL.replace(normal_source="direct", power_addressing="log", power_interp="linear", n_lights=2),
@@ -60,7 +60,7 @@ def test_saturation_corners_are_reached():
     stats = {}
     fragment_stage_fixed(stream, stats)
     for event in ("diffuse_clamp_zero", "diffuse_clamp_one", "specular_clamp_zero", "power_addr_clamp",
-                  "k_saturate", "diffuse_saturate", "final_saturate"):
+                  "diffuse_saturate", "final_saturate"):
         assert stats[event] > 0, event
     assert np.any(stream.fragments["normal"] == -cfg.normal_one)
     check(stream, stall_seed=1, stall_prob=0.2)
@@ -98,7 +98,10 @@ def test_power_table_and_palette_reloads_between_triangles():
 def test_quantized_stream_through_model_quantize():
     cfg = SMALL.replace(normal_source="direct", n_lights=2)
     float_stream = random_float_stream(cfg, 80, 4, seed=26, color_max=1.0)
-    float_stream.triangles["k"] = np.linspace(0.0, 1.0, 8).reshape(4, 2)
+    # Colours with k folded in, anywhere in [0, 1]: halfway codes and black ones too.
+    for name in ("diffuse_color", "specular_color"):
+        if name in float_stream.triangles.dtype.names:
+            float_stream.triangles[name] *= np.linspace(0.0, 1.0, 8).reshape(4, 2, 1)
     check(quantize_stream(float_stream), stall_seed=2, stall_prob=0.1)
 
 
@@ -114,8 +117,8 @@ def test_explicit_stall_patterns_and_a_fully_stalled_output():
 def test_codes_that_do_not_fit_the_ports_are_rejected():
     cfg = CONFIGS["direct"]
     stream = code_stream(cfg, seed=28, triangles=2, per_triangle=2)
-    stream.triangles["k"][1, 0] = 1 << cfg.k_bits
-    with pytest.raises(GbumpError, match=r"bump state 1: field lights\[0\]\.k = "):
+    stream.triangles["diffuse_color"][1, 0, 1] = 1 << cfg.color_bits
+    with pytest.raises(GbumpError, match=r"bump state 1: field lights\[0\]\.diffuse_color\[1\] = "):
         pysim.run(stream)
     stream = code_stream(cfg, seed=28, triangles=2, per_triangle=2)
     stream.triangles["enable"][0] = 1 << cfg.n_lights

@@ -20,11 +20,11 @@ from hdl_testing import comb_eval
 CONFIGS = {
     "default": EngineConfig(),
     "narrow": EngineConfig(n_lights=2, normal_bits=4, vector_bits=4, intensity_frac_bits=4, power_addr_bits=2,
-                           power_data_bits=2, k_bits=2, color_bits=4),
+                           power_data_bits=2, color_bits=4),
     "wide": EngineConfig(n_lights=8, normal_bits=18, vector_bits=18, intensity_frac_bits=16, power_addr_bits=12,
-                         power_data_bits=17, k_bits=17, color_bits=12),
+                         power_data_bits=17, color_bits=12),
     "odd": EngineConfig(n_lights=3, normal_bits=7, vector_bits=11, intensity_frac_bits=9, power_addr_bits=5,
-                        power_data_bits=4, k_bits=5, color_bits=6, pipeline_order="texture-blend"),
+                        power_data_bits=4, color_bits=6, pipeline_order="texture-blend"),
 }
 
 
@@ -134,20 +134,6 @@ def test_interpolate_power(cfg, weight_bits):
     got = comb_eval(lambda x: {"fs": stages.interpolate_power(cfg, x["e"], x["f"], x["w"])},
                     {"e": unsigned(d), "f": unsigned(d), "w": unsigned(w)}, {"e": entry, "f": following, "w": weight})
     assert np.array_equal(got["fs"], model.interpolate_power(cfg, entry, following, weight))
-
-
-def test_modulate_k(cfg):
-    rng = np.random.default_rng(3)
-    top_i = (1 << cfg.intensity_bits) - 1  # fs above 1.0 comes from table entries above 1.0
-    top_k = (1 << cfg.k_bits) - 1
-    corners_i = [0, 1, cfg.intensity_one - 1, cfg.intensity_one, top_i]
-    corners_k = [0, 1, cfg.k_one - 1, cfg.k_one, cfg.k_one + 1, top_k]
-    ci, ck = np.meshgrid(corners_i, corners_k)
-    intensity = np.concatenate([ci.ravel(), rng.integers(0, top_i + 1, 800)])
-    k = np.concatenate([ck.ravel(), rng.integers(0, top_k + 1, 800)])
-    got = comb_eval(lambda x: {"out": stages.modulate_k(cfg, x["i"], stages.saturate_k(cfg, x["k"]))},
-                    {"i": unsigned(cfg.intensity_bits), "k": unsigned(cfg.k_bits)}, {"i": intensity, "k": k})
-    assert np.array_equal(got["out"], model.modulate_k(cfg, intensity, k))
 
 
 def test_switch_off(cfg):

@@ -102,11 +102,10 @@ def test_skid_buffer_passes_everything_in_order_and_registers_ready():
 
 
 def _state_payloads(cfg, triangles):
-    """Bump states whose slot i has k = i + 1 and light/half x = 100 + i, to recognise the slot."""
+    """Bump states whose slot i has light/half x = 100 + i and colours 10 i + (0..2, 5..7), to recognise the slot."""
     slot, c = np.arange(cfg.n_lights)[:, None], np.arange(3)
     light = np.where(c == 0, 100 + slot, c)
-    cols = {"light": light, "half": -light, "diffuse_color": 10 * slot + c, "specular_color": 10 * slot + c + 5,
-            "k": np.arange(cfg.n_lights) + 1}
+    cols = {"light": light, "half": -light, "diffuse_color": 10 * slot + c, "specular_color": 10 * slot + c + 5}
     count = len(triangles)
     cols = {name: np.broadcast_to(value, (count,) + value.shape) for name, value in cols.items()}
     return payloads("bump_state", cfg, cols, enable=np.asarray(triangles))
@@ -155,12 +154,13 @@ def test_light_loop_issues_each_enabled_light_once_in_order(skip, state_stall):
     assert np.array_equal(np.flatnonzero(ops["last"]), starts + ops_per_frag - 1)
     for frag, (start, length) in enumerate(zip(starts, ops_per_frag)):
         slots = [i for i in range(cfg.n_lights) if mask[frag] >> i & 1]
-        k = ops["k"][start:start + length]
-        assert list(k) == ([i + 1 for i in slots] or [0])
         if slots:
             assert list(ops["light"][start:start + length, 0]) == [100 + i for i in slots]
             assert list(ops["half"][start:start + length, 0]) == [-100 - i for i in slots]
+            assert list(ops["diffuse_color"][start:start + length, 1]) == [10 * i + 1 for i in slots]
             assert list(ops["specular_color"][start:start + length, 2]) == [10 * i + 7 for i in slots]
+        else:   # the one op of a fragment without a light: black colours zero its terms
+            assert not ops["diffuse_color"][start].any() and not ops["specular_color"][start].any()
         assert all(ops["gouraud"][start:start + length, 0] == frag % 256)
         assert np.all(ops["normal"][start:start + length] == normals[frag])
 
@@ -181,19 +181,18 @@ def _blend_with_table(cfg):
 def _expected_blend(cfg, ops, table):
     """Colours per fragment from the model's stage functions, op by op (vectorized over ops)."""
     normals = ops["normal"]
-    k = ops["k"]
     ends = np.flatnonzero(ops["last"])
     starts = np.flatnonzero(ops["first"])
     acc_d = acc_s = np.zeros((len(ends), 3), dtype=np.int64)
     if cfg.diffuse_unit:
-        fdk = model.modulate_k(cfg, model.diffuse_intensity(cfg, model.raw_dot(normals, ops["light"])), k)
+        fd = model.diffuse_intensity(cfg, model.raw_dot(normals, ops["light"]))
         colour = ops["diffuse_color"]
-        acc_d = np.add.reduceat(fdk[:, None] * colour, starts, axis=0)
+        acc_d = np.add.reduceat(fd[:, None] * colour, starts, axis=0)
     if cfg.specular_unit:
         addr = model.power_address(cfg, model.raw_dot(normals, ops["half"]))
         fs = model.specular_intensity(cfg, table[None, :], np.zeros(len(addr), np.intp), addr)
         colour = ops["specular_color"]
-        acc_s = np.add.reduceat(model.modulate_k(cfg, fs, k)[:, None] * colour, starts, axis=0)
+        acc_s = np.add.reduceat(fs[:, None] * colour, starts, axis=0)
     g, t = ops["gouraud"][ends], ops["texel"][ends]
     return model.combine_fixed(cfg, g, t, acc_d, acc_s)
 
@@ -201,7 +200,7 @@ def _expected_blend(cfg, ops, table):
 @pytest.mark.parametrize("cfg", [
     SMALL,
     EngineConfig(n_lights=2, specular_unit=False, normal_source="direct", pipeline_order="texture-blend"),
-    EngineConfig(n_lights=3, diffuse_unit=False, normal_source="direct", power_addr_bits=3, k_bits=4),
+    EngineConfig(n_lights=3, diffuse_unit=False, normal_source="direct", power_addr_bits=3),
 ], ids=["both", "diffuse-only", "specular-only"])
 def test_blending_unit_against_the_model_stage_functions(cfg):
     rng = np.random.default_rng(12)
@@ -211,7 +210,7 @@ def test_blending_unit_against_the_model_stage_functions(cfg):
     first[np.concatenate([[0], np.cumsum(lights)[:-1]])] = 1
     last = np.zeros(count, np.int64)
     last[np.cumsum(lights) - 1] = 1
-    cols = {"first": first, "last": last, "k": rng.integers(0, 1 << cfg.k_bits, count)}
+    cols = {"first": first, "last": last}
     drawn = {}
     for leaf in leaves("light_op", cfg):
         if leaf.field in cols:
@@ -253,7 +252,7 @@ def test_blending_unit_latency_and_one_op_per_cycle():
     m, blend, _ = _blend_with_table(cfg)
     count = 12
     cols = {leaf.field: np.zeros((count, 3), np.int64) for leaf in leaves("light_op", cfg)}
-    cols.update(first=np.ones(count, np.int64), last=np.ones(count, np.int64), k=np.zeros(count, np.int64))
+    cols.update(first=np.ones(count, np.int64), last=np.ones(count, np.int64))
     ops_in = payloads("light_op", cfg, cols)
     out = {"cycles": []}
 

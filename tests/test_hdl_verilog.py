@@ -83,7 +83,7 @@ def test_state_layout_leaves_out_absent_units():
     doc = port_description(CONFIGS["minimal"])
     state = [f["name"] for p in doc["ports"] if p["name"] == "state__payload" for f in p["fields"]]
     assert state == ["lights[0].light[0]", "lights[0].light[1]", "lights[0].light[2]", "lights[0].diffuse_color[0]",
-                     "lights[0].diffuse_color[1]", "lights[0].diffuse_color[2]", "lights[0].k", "enable"]
+                     "lights[0].diffuse_color[1]", "lights[0].diffuse_color[2]", "enable"]
     assert "power_we" not in {p["name"] for p in doc["ports"]}
 
 

@@ -25,7 +25,7 @@ CONFIGS = {
     "half-interpolated-direct": EngineConfig(half_vector="interpolated", normal_source="direct", n_lights=5),
     "both-interpolated-8": EngineConfig(light_vector="interpolated", half_vector="interpolated", n_lights=8),
     "absent-unit-interpolated": EngineConfig(diffuse_unit=False, light_vector="interpolated", n_lights=2),
-    "narrow-7": EngineConfig(n_lights=7, normal_bits=4, vector_bits=5, color_bits=4, k_bits=2, palette_index_bits=1,
+    "narrow-7": EngineConfig(n_lights=7, normal_bits=4, vector_bits=5, color_bits=4, palette_index_bits=1,
                              intensity_frac_bits=4, power_data_bits=3, power_addr_bits=2),
 }
 PAYLOADS = ("bump_state", "fragment", "normal_fragment", "light_op", "color", "palette_entry")
@@ -129,8 +129,8 @@ def test_adding_a_field_is_one_line():
 
 def test_fill_keeps_the_fields_the_configuration_has_and_refuses_unknown_names():
     cfg = CONFIGS["no-diffuse"]
-    tri = fill("bump_state", np.zeros(2, triangle_dtype(cfg)), light=1, half=2, k=3)
-    assert "light" not in tri.dtype.names and np.all(tri["half"] == 2) and np.all(tri["k"] == 3)
+    tri = fill("bump_state", np.zeros(2, triangle_dtype(cfg)), light=1, half=2, specular_color=3)
+    assert "light" not in tri.dtype.names and np.all(tri["half"] == 2) and np.all(tri["specular_color"] == 3)
     with pytest.raises(ValueError, match="bump_state records have no field lamp"):
         fill("bump_state", tri, lamp=1)
     with pytest.raises(ValueError, match="no record 'triangle'"):

@@ -15,6 +15,7 @@ from gbump.model.image_io import read_image
 from gbump.model.errors import GbumpError
 from gbump.model.metrics import compare_images, coverage_mask, error_image
 from gbump.model.spec.records import check_stream
+from gbump.model.spec.fixedpoint import unorm_code
 from gbump.model.pipeline.render import build_frame, compose, render_frame, render_scene
 from gbump.model.scene.description import load_scene, parse_scene
 from scene_files import scene_text
@@ -98,7 +99,9 @@ def test_specular_free_material_and_k_factors():
     frame = build_frame(scene, cfg, SIZE)
     fixed = render_frame(frame, "fixed")
     assert np.all(fixed.stream.triangles["specular_color"] == 0)
-    assert np.all(fixed.stream.triangles["k"][:, 0] == cfg.k_one // 2)
+    # k = 0.5 is folded into the (white) light's diffuse colour, rounded once at colour precision.
+    assert np.all(fixed.stream.triangles["diffuse_color"][:, 0] == unorm_code(0.5 * np.array([0.6, 0.4, 0.2]),
+                                                                               cfg.color_max))
     floats = render_frame(frame, "float")
     error = np.abs(fixed.image - floats.image * cfg.color_max)
     assert error.max() <= frame_error_bound(cfg, scene, frame.stats["dda_max_steps"])

@@ -147,17 +147,17 @@ def float_bump_states(cfg: EngineConfig, geo: SceneGeometry, view: View, scene, 
     for c, axis in enumerate(frame):
         light[:, :used, c] = axis @ l_world.T
         half[:, :used, c] = np.einsum("tc,tlc->tl", axis, h_world)
-    colors = np.array([light.color for light in lights]).reshape(used, 3)
+    # Each light's k is constant over the frame: folded into its colours here, once, it costs the
+    # engine no multiplier and no register (the colour's rounding takes k's, docs/numerics.md).
+    colors = np.array([light.k * np.asarray(light.color) for light in lights]).reshape(used, 3)
     diffuse_of = np.array([obj.material.diffuse for obj in geo.objects])
     specular_of = np.array([obj.material.specular for obj in geo.objects])
     diffuse = np.zeros((count, n_slots, 3))
     specular = np.zeros((count, n_slots, 3))
     diffuse[:, :used] = (colors[None] * diffuse_of[:, None])[objects]
     specular[:, :used] = (colors[None] * specular_of[:, None])[objects]
-    k = np.zeros((count, n_slots))
-    k[:, :used] = [light.k for light in lights]
     tri = fill("bump_state", np.zeros(count, dtype=float_triangle_dtype(cfg)),
-               light=light, half=half, k=k, diffuse_color=diffuse, specular_color=specular,
+               light=light, half=half, diffuse_color=diffuse, specular_color=specular,
                enable=(1 << len(lights)) - 1,
                shininess=np.array([obj.material.shininess for obj in geo.objects])[objects])
     names = tri.dtype.names

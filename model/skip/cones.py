@@ -116,7 +116,6 @@ def cull_lights(cfg: EngineConfig, triangles, power_tables, cos_theta, norm_max,
     enabled = enabled_slots(cfg, tri["enable"])
     cos_theta = np.asarray(cos_theta, dtype=np.float64)
     norm_max = np.asarray(norm_max, dtype=np.float64)
-    dead_k = tri["k"] == 0
     diffuse_zero = ~np.full((len(tri), n), cfg.diffuse_unit)
     if cfg.diffuse_unit:
         no_colour = np.all(tri["diffuse_color"] == 0, axis=-1)
@@ -134,7 +133,7 @@ def cull_lights(cfg: EngineConfig, triangles, power_tables, cos_theta, norm_max,
         prefix_max = np.maximum.accumulate(np.asarray(power_tables, dtype=np.int64), axis=1)
         reaches_zero_only = prefix_max[tri["power_table"][:, None], addr] == 0
         specular_zero = no_colour | reaches_zero_only
-    disable = enabled & (dead_k | (diffuse_zero & specular_zero))
+    disable = enabled & diffuse_zero & specular_zero
     bits = (disable.astype(np.int64) << np.arange(n)).sum(axis=1)
     tri["enable"] = tri["enable"] & ~bits.astype(tri["enable"].dtype)
     report = {"light_slots_disabled": int(disable.sum()), "triangles_touched": int(np.count_nonzero(bits))}

@@ -184,7 +184,7 @@ def _candidates(cfg, triangles, objects, maps) -> np.ndarray:
     The others keep every light, without the test: a cone's bound of B·L is
     at least ``|B|max · L_z`` (the angle to L cannot shrink below L's own
     tilt), and ``|B|max`` at least the shortest tile length of the map, so a
-    light with a colour and a k whose ``L_z`` times that length reaches half an
+    light with a colour (k folded in) whose ``L_z`` times that length reaches half an
     intensity LSB keeps a diffuse term. (A map with a tile of skipped texels
     has shortest length 0: every triangle on it is tested.)
     """
@@ -197,7 +197,7 @@ def _candidates(cfg, triangles, objects, maps) -> np.ndarray:
     shortest = shortest_of[objects]
     lit_z = decode_signed(triangles["light"][..., 2], cfg.vector_bits)
     threshold = half_intensity_lsb(cfg) * (1 + 1e-6)
-    keeps = ((triangles["k"] > 0) & np.any(triangles["diffuse_color"] != 0, axis=-1)
+    keeps = (np.any(triangles["diffuse_color"] != 0, axis=-1)
              & (lit_z * shortest[:, None] >= threshold))
     return np.any(enabled & ~keeps, axis=1)
 

@@ -29,7 +29,9 @@ def _used_triangles(stream):
 def scene_config(cfg: EngineConfig, stream: FragmentStream) -> EngineConfig:
     """``cfg`` reduced to what ``stream`` needs (see the module's docstring)."""
     tri = _used_triangles(stream)
-    enabled = enabled_slots(cfg, tri["enable"]) & (tri["k"] > 0)
+    # A slot adds something only with a colour (k folded in) of a unit the engine has.
+    enabled = enabled_slots(cfg, tri["enable"]) & np.any(
+        [np.any(tri[f"{unit}_color"] > 0, axis=-1) for unit in cfg.units], axis=0)
     lights = max(int(enabled.sum(axis=1).max(initial=0)), 1)
     diffuse = cfg.diffuse_unit and bool(np.any(enabled & np.any(tri["diffuse_color"] > 0, axis=-1)))
     table_live = np.asarray(stream.power_tables).max(axis=1, initial=0) > 0
@@ -56,7 +58,7 @@ def repack_stream(stream: FragmentStream, reduced: EngineConfig) -> FragmentStre
     # Stable order: enabled slots first, in their original order.
     order = np.argsort(~enabled, axis=1, kind="stable")[:, :reduced.n_lights]
     out = np.zeros(len(tri), dtype=triangle_dtype(reduced))
-    for name in ("light", "half", "diffuse_color", "specular_color", "k", "light_vertex", "half_vertex"):
+    for name in ("light", "half", "diffuse_color", "specular_color", "light_vertex", "half_vertex"):
         if name in out.dtype.names:
             index = order.reshape(order.shape + (1,) * (tri[name].ndim - 2))
             out[name] = np.take_along_axis(tri[name], index, axis=1)

@@ -1,8 +1,8 @@
 """The fragment stage's error bound, kept on disk: every render asks for it, and it takes seconds.
 
 :func:`~gbump.model.spec.bounds.fragment_error_bound` is a pure function of
-the configuration, the shininess, the number of lights and whether every k is
-0 or 1, and of the code that derives it. :func:`stage_bounds` keys it by the
+the configuration, the shininess and the number of lights, and of the code
+that derives it. :func:`stage_bounds` keys it by the
 digest of all of these (the sources of ``model/spec`` and ``model/config.py``,
 so a change to the derivation or to anything it reads is a new key) and
 stores the fields under the cache root; within a process it is kept in memory.
@@ -32,19 +32,19 @@ def _code() -> bytes:
     return b"".join(path.read_bytes() for path in files)
 
 
-def stage_bounds(cfg: EngineConfig, shininess: float, lights: int | None = None, unit_k: bool = True) -> StageBounds:
-    """``fragment_error_bound(cfg, shininess, lights, unit_k)``, from the cache when it holds it."""
-    return _cached(cfg, float(shininess), cfg.n_lights if lights is None else int(lights), bool(unit_k))
+def stage_bounds(cfg: EngineConfig, shininess: float, lights: int | None = None) -> StageBounds:
+    """``fragment_error_bound(cfg, shininess, lights)``, from the cache when it holds it."""
+    return _cached(cfg, float(shininess), cfg.n_lights if lights is None else int(lights))
 
 
 @functools.cache
-def _cached(cfg: EngineConfig, shininess: float, lights: int, unit_k: bool) -> StageBounds:
-    key = cache.digest(cfg.to_toml(), shininess, lights, unit_k, _code())
+def _cached(cfg: EngineConfig, shininess: float, lights: int) -> StageBounds:
+    key = cache.digest(cfg.to_toml(), shininess, lights, _code())
     entry = _BOUNDS.load(key)
     if entry is not None and tuple(entry.get("names", ())) == _FIELDS:
         values = dict(zip(_FIELDS, entry["values"].tolist()))
         return StageBounds(**{**values, "lights": int(values["lights"])})
-    bounds = fragment_error_bound(cfg, shininess, lights, unit_k)
+    bounds = fragment_error_bound(cfg, shininess, lights)
     _BOUNDS.store(key, {"names": np.array(_FIELDS),
                         "values": np.array([getattr(bounds, name) for name in _FIELDS], dtype=np.float64)})
     return bounds

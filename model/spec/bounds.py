@@ -5,8 +5,10 @@ form, so that tests, benchmarks and the documentation quote one number.
 All bounds are in units of 1.0 unless a name ends in ``_lsb`` (output codes).
 
 The inputs of the comparison: the float stage gets unit normals, unit L and
-H, colours and k in [0, 1]; the fixed stage gets their quantizations
-(``signed_code``/``unorm_code``) and the same Gouraud colour and texel codes.
+H, and slot colours in [0, 1] with each light's k in [0, 1] folded in (``k·Ld``,
+``k·Ls``); the fixed stage gets their quantizations (``signed_code``/``unorm_code``)
+and the same Gouraud colour and texel codes. The folded colour rounds once, by half
+a colour LSB whatever k is, so k adds no error term of its own.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ class StageBounds:
     dot: float           # |B_q·V_q - B·V|
     diffuse: float       # |fd_q - fd|
     specular: float      # |fs_q - fs|, at its worst value (fs near 1)
-    diffuse_term: float  # one light's |fd_q k_q Ld_q - fd k Ld|
+    diffuse_term: float  # one light's |fd_q (k Ld)_q - fd k Ld|
     specular_term: float
     diffuse_sum: float   # the diffuse sum of the enabled lights (alone; classic order: both sums)
     specular_sum: float  # the specular sum, each light's error coupled to its intensity
@@ -352,21 +354,13 @@ def _output_error(diffuse_kinds, specular_kinds, color_error, rounding):
                               for side in ("float", "fixed") for sign in ("up", "down")})
 
 
-def _with_k(envelope, k_error):
-    return envelope[0], envelope[1] + k_error
-
-
 def _constant(error):
     return (np.array([0.0]), np.array([error]))
 
 
-def fragment_error_bound(cfg: EngineConfig, shininess: float, lights: int | None = None,
-                         unit_k: bool = True) -> StageBounds:
-    """The bound for ``lights`` enabled lights (default: every slot) at one shininess.
-
-    ``unit_k``: every k is 0 or 1 (the paper's sample implementation), so the
-    k modulation is exact; otherwise k's quantization and rounding are added.
-    """
+def fragment_error_bound(cfg: EngineConfig, shininess: float, lights: int | None = None) -> StageBounds:
+    """The bound for ``lights`` enabled lights (default: every slot) at one shininess, for any k
+    in [0, 1] (folded into the colours, it rounds with them)."""
     n = cfg.n_lights if lights is None else lights
     f = cfg.intensity_frac_bits
     half_color = 0.5 / cfg.color_max
@@ -386,12 +380,11 @@ def fragment_error_bound(cfg: EngineConfig, shininess: float, lights: int | None
     dot = normal + vector + normal * vector + rescale
     round_f = 2.0 ** -(f + 1) if cfg.dot_frac_bits > f else 0.0
     diffuse = dot + round_f
-    k_error = 0.0 if unit_k else 2.0 ** -cfg.k_bits + 2.0 ** -(f + 1)
     profile = specular_profile(cfg, shininess, dot)
     region = profile.bound
     specular = float(region.max())
-    diffuse_term = diffuse + k_error + half_color + (diffuse + k_error) * half_color if cfg.diffuse_unit else 0.0
-    specular_term = (specular + k_error) * (1 + half_color) + half_color if cfg.specular_unit else 0.0
+    diffuse_term = diffuse + half_color + diffuse * half_color if cfg.diffuse_unit else 0.0
+    specular_term = specular * (1 + half_color) + half_color if cfg.specular_unit else 0.0
 
     # Each light's error of one sign as a function of one side's intensity.
     least, most, up, down, least_float, most_float = profile.fixed
@@ -402,11 +395,10 @@ def fragment_error_bound(cfg: EngineConfig, shininess: float, lights: int | None
              ("float", "down"): (floats, profile.down, (profile.least_fixed, profile.most_fixed), False),
              ("fixed", "up"): (fixeds, up, (least_float, most_float), False),
              ("fixed", "down"): (fixeds, down, (least_float, most_float), True)}
-    envelopes = {key: _with_k(_envelope(*own, error, other, above), k_error)
-                 for key, (own, error, other, above) in sides.items()}
+    envelopes = {key: _envelope(*own, error, other, above) for key, (own, error, other, above) in sides.items()}
 
     def lights(diffuse_lights, specular_lights):
-        return lambda side, sign: ([_constant(diffuse + k_error)] * diffuse_lights
+        return lambda side, sign: ([_constant(diffuse)] * diffuse_lights
                                    + [envelopes[side, sign]] * specular_lights)
 
     n_d, n_s = n * cfg.diffuse_unit, n * cfg.specular_unit

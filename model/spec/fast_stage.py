@@ -11,12 +11,9 @@ is known:
     a light slot is evaluated only on the fragments where it is enabled:
     lights culled per triangle (``model/skip/cones.py``), triangles whose lights are
     all off, fragments the configuration's ``skip_unperturbed`` passes unlit;
-``unit_k``
-    the k multiply is left out where k is 1.0 or more (``k`` saturates to 1.0,
-    and ``round(I · 2**(kb-1) / 2**(kb-1))`` is ``I``);
 ``black_colour``
-    a unit's power-table look-up, k multiply and colour product are left out
-    on fragments whose light colour (light × material colour) is black: the
+    a unit's power-table look-up and colour product are left out
+    on fragments whose light colour (k × light × material colour) is black: the
     term is 0. The dot product still runs when event counts are wanted, as the
     clamp counts need it.
 
@@ -35,14 +32,14 @@ from functools import partial
 import numpy as np
 
 from gbump.model.config import EngineConfig
-from gbump.model.spec.fragment import (StageInputs, diffuse_intensity, enabled_slots, fetch_normals, modulate_k,
-                                       passes_unlit, power_address, run_fixed_stage, slot_vector,
+from gbump.model.spec.fragment import (StageInputs, diffuse_intensity, enabled_slots, fetch_normals, passes_unlit,
+                                       power_address, run_fixed_stage, slot_vector,
                                        specular_intensity)
 from gbump.model.spec.records import FragmentStream
 
 __all__ = ["FAST_PATHS", "fragment_stage_fast", "fast_path_work", "unlit_fragments", "fragments_per_triangle"]
 
-FAST_PATHS = ("enabled_only", "unit_k", "black_colour")
+FAST_PATHS = ("enabled_only", "black_colour")
 
 # Below this share of enabled fragments a light slot is worth gathering; above it, masking is cheaper.
 _GATHER_SHARE = 0.8
@@ -82,7 +79,6 @@ class _Slot:
         self.t = inputs.t[pick]
         self.normals = inputs.normals[:, pick]
         self.bary = None if inputs.bary is None else inputs.bary[:, pick]
-        self.k = inputs.tri["k"][i].take(self.t)
         self.counted = on if self.mask is not None else np.ones(len(self.t), bool)
         self.cfg, self.tri, self.i = inputs.cfg, inputs.tri, i
         self.off = {unit: None if off is None or not off.any() else off[pick] for unit, off in inputs.off.items()}
@@ -120,37 +116,22 @@ class _Slot:
             return None
         return np.flatnonzero(live)
 
-    def add_term(self, acc, intensity, name, live, unit_k):
-        """acc += (I·k) · colour on the slot's live, enabled fragments (``intensity`` already on ``live``)."""
+    def add_term(self, acc, intensity, name, live):
+        """acc += I · colour on the slot's live, enabled fragments (``intensity`` already on ``live``)."""
         if live is not None and not len(live):
             return
-        t, k, mask = self.t, self.k, self.mask
+        t, mask = self.t, self.mask
         if live is not None:
-            t, k, mask = t[live], k[live], None
+            t, mask = t[live], None
         colour = self.tri[name][self.i].take(t, axis=1)
-        modulated = _modulate(self.cfg, intensity, k, unit_k)
         if mask is not None:
-            modulated = modulated * mask
-        term = np.multiply(colour, modulated, out=colour)   # the gathered colour is ours to overwrite
+            intensity = intensity * mask
+        term = np.multiply(colour, intensity, out=colour)   # the gathered colour is ours to overwrite
         rows = self.rows if live is None else (live if self.rows is None else self.rows[live])
         if rows is None:
             acc += term
         else:
             acc[:, rows] += term
-
-
-def _modulate(cfg, intensity, k, unit_k):
-    """``modulate_k``; with the ``unit_k`` shortcut only where k is below 1.0 (elsewhere it is the identity)."""
-    if not unit_k:
-        return modulate_k(cfg, intensity, k)
-    below = k < cfg.k_one
-    if not below.any():
-        return intensity
-    if below.all():
-        return modulate_k(cfg, intensity, k)
-    out = intensity.copy()
-    out[below] = modulate_k(cfg, intensity[below], k[below])
-    return out
 
 
 def _wanted(live, stats) -> bool:
@@ -166,14 +147,12 @@ def _fast_slot(paths, inputs: StageInputs, i, acc_d, acc_s, stats, probe):
     if count == 0:
         return
     slot = _Slot(inputs, i, on, count, fast and count < _GATHER_SHARE * len(on))
-    _count(stats, "k_saturate", slot.counted & (slot.k > cfg.k_one))
-    unit_k = "unit_k" in paths
     black = "black_colour" in paths
     if cfg.diffuse_unit:
         live = slot.live("diffuse", black)
         if _wanted(live, stats):
             fd = diffuse_intensity(cfg, slot.dot("light"), slot.counted_by("diffuse"), stats)
-            slot.add_term(acc_d, fd if live is None else fd[live], "diffuse_color", live, unit_k)
+            slot.add_term(acc_d, fd if live is None else fd[live], "diffuse_color", live)
     if cfg.specular_unit:
         live = slot.live("specular", black)
         if _wanted(live, stats):
@@ -183,7 +162,7 @@ def _fast_slot(paths, inputs: StageInputs, i, acc_d, acc_s, stats, probe):
             if live is not None:
                 addr = addr[live]
                 table_of = table_of if len(tables) == 1 else table_of[live]
-            slot.add_term(acc_s, specular_intensity(cfg, tables, table_of, addr), "specular_color", live, unit_k)
+            slot.add_term(acc_s, specular_intensity(cfg, tables, table_of, addr), "specular_color", live)
 
 
 # --- what the shortcuts save ------------------------------------------------------------------
@@ -224,7 +203,6 @@ def fast_path_work(stream: FragmentStream, counts=None) -> dict:
              if present]
     evaluated = enabled_slots(cfg, tri["enable"]) * blending[:, None]            # (T, n) per unit
     total = int(blending.sum() + passed.sum()) * cfg.n_lights * len(units)
-    unit_k = int((evaluated * (tri["k"] >= cfg.k_one)).sum()) * len(units)
     black = sum(int((evaluated * ~np.any(tri[name] != 0, axis=-1)).sum()) for name in units)
     return {"specification": total, "enabled_only": total - int(evaluated.sum()) * len(units),
-            "unit_k": unit_k, "black_colour": black}
+            "black_colour": black}

@@ -7,9 +7,12 @@ paper's equation
     C = (C_g + Σ fd_i k_i Ld_i) · T + Σ fs_i k_i Ls_i      (diffuse-texture-specular)
     C = (C_g + Σ (fd_i + fs_i) k_i Lc_i) · T               (texture-blend, classic)
 
-with ``fd_i = max(B·L_i, 0)`` and ``fs_i = max(B·H_i, 0)^s``. Every stage is a
-small function over whole arrays; the only Python loop runs over the light
-slots (at most 8), never over fragments. ``docs/numerics.md`` gives the format
+with ``fd_i = max(B·L_i, 0)`` and ``fs_i = max(B·H_i, 0)^s``. The spot/attenuation
+factor k_i is constant over a triangle, so the host folds it into the slot's
+colours: the bump state's ``diffuse_color`` is ``k_i Ld_i``, its ``specular_color``
+``k_i Ls_i``, and the stage has no k. Every stage is a small function over
+whole arrays; the only Python loop runs over the light slots (at most 8),
+never over fragments. ``docs/numerics.md`` gives the format
 of every value and the error each stage adds.
 """
 
@@ -25,7 +28,7 @@ from gbump.model.spec.records import FloatFragmentStream, FragmentStream, check_
 
 __all__ = [
     "fragment_stage_fixed", "fragment_stage_float", "fetch_normals", "raw_dot",
-    "diffuse_intensity", "power_address", "log_position", "specular_intensity", "interpolate_power", "modulate_k",
+    "diffuse_intensity", "power_address", "log_position", "specular_intensity", "interpolate_power",
     "combine_fixed", "unperturbed_mask", "switched_off", "every_unit_off", "passes_unlit", "switch_off",
     "dot_value", "enabled_slots", "light_enables", "interpolate_vector",
     "slot_vector", "per_light_fields", "StageInputs", "stage_inputs", "StageProbe", "run_fixed_stage", "STAT_NAMES",
@@ -35,7 +38,7 @@ __all__ = [
 # Counters of the events the fixed stage can report (coverage for the testbenches).
 STAT_NAMES = (
     "fragments", "skipped_unperturbed", "diffuse_clamp_zero", "diffuse_clamp_one",
-    "specular_clamp_zero", "power_addr_clamp", "k_saturate", "diffuse_saturate",
+    "specular_clamp_zero", "power_addr_clamp", "diffuse_saturate",
     "final_saturate",
 )
 # With ``unit_switch``, also: fragments that switch the diffuse, the specular, every unit off.
@@ -95,7 +98,7 @@ def passes_unlit(cfg: EngineConfig, fragments, normals):
 
 
 def switch_off(intensity, off):
-    """The unit's modulated intensity, 0 where the fragment turns the unit off: its term is 0."""
+    """The unit's intensity, 0 where the fragment turns the unit off: its term is 0."""
     return np.where(off, 0, intensity)
 
 
@@ -211,14 +214,6 @@ def interpolate_power(cfg: EngineConfig, entry, following, weight):
     return round_shift(mixed, cfg.power_data_bits - 1 + w - cfg.intensity_frac_bits)
 
 
-def modulate_k(cfg: EngineConfig, intensity, k, counted=None, stats=None):
-    """``round(I · k)`` in U1.f; k codes above 1.0 saturate to 1.0."""
-    k = np.asarray(k, dtype=np.int64)
-    if stats is not None:
-        _count(stats, "k_saturate", counted & (k > cfg.k_one))
-    return round_shift(intensity * np.minimum(k, cfg.k_one), cfg.k_bits - 1)
-
-
 def combine_fixed(cfg: EngineConfig, gouraud, texel, acc_d, acc_s, stats=None):
     """The blend of both sums with the Gouraud colour and the texel, with final saturation."""
     f, cmax, cb = cfg.intensity_frac_bits, cfg.color_max, cfg.color_bits
@@ -264,7 +259,6 @@ def per_light_fields(triangles, n):
     for name in ("light", "half", "diffuse_color", "specular_color"):
         if name in names:
             tri[name] = [np.ascontiguousarray(triangles[name][:, i, :].T, dtype=np.int64) for i in range(n)]
-    tri["k"] = [np.ascontiguousarray(triangles["k"][:, i], dtype=np.int64) for i in range(n)]
     for name in ("light_vertex", "half_vertex"):
         if name in names:
             # (3 vertices, 3 components, T) per light.
@@ -414,15 +408,12 @@ def fragment_stage_fixed(stream: FragmentStream, stats: dict | None = None, prob
 def _specification_slot(inputs: StageInputs, i, acc_d, acc_s, stats, probe):
     cfg, tri, t = inputs.cfg, inputs.tri, inputs.t
     on = inputs.enabled[:, i]
-    k = tri["k"][i].take(t)
-    _count(stats, "k_saturate", on & (k > cfg.k_one))
-    probe.see("k", k, on)
     if cfg.diffuse_unit:
         off = inputs.off["diffuse"]
         live = on if off is None else on & ~off   # a unit switched off counts no event
         dot = _dot3(inputs.normals, slot_vector(cfg, tri, "light", i, t, inputs.bary))
         fd = diffuse_intensity(cfg, dot, live, stats)
-        _add_term(cfg, acc_d, "diffuse", dot, fd, k, on, off, tri["diffuse_color"][i].take(t, axis=1), probe)
+        _add_term(acc_d, "diffuse", dot, fd, on, off, tri["diffuse_color"][i].take(t, axis=1), probe)
     if cfg.specular_unit:
         off = inputs.off["specular"]
         live = on if off is None else on & ~off
@@ -430,18 +421,14 @@ def _specification_slot(inputs: StageInputs, i, acc_d, acc_s, stats, probe):
         addr = power_address(cfg, dot, live, stats)
         probe.see("power address", addr, on)
         fs = specular_intensity(cfg, inputs.tables, inputs.table_of, addr)
-        _add_term(cfg, acc_s, "specular", dot, fs, k, on, off, tri["specular_color"][i].take(t, axis=1), probe)
+        _add_term(acc_s, "specular", dot, fs, on, off, tri["specular_color"][i].take(t, axis=1), probe)
 
 
-def _add_term(cfg, acc, unit, dot, intensity, k, on, off, colour, probe):
-    """``acc += (I·k)·colour`` on the enabled fragments, 0 where ``off`` switches the unit off,
+def _add_term(acc, unit, dot, intensity, on, off, colour, probe):
+    """``acc += I·colour`` on the enabled fragments, 0 where ``off`` switches the unit off,
     each signal shown to the probe."""
-    modulated = modulate_k(cfg, intensity, k)
-    if off is not None:
-        modulated = switch_off(modulated, off)
-    term = (modulated * on) * colour
-    for name, values in ((f"P ({unit})", dot), (f"f{unit[0]}", intensity), (f"f{unit[0]}·k", modulated),
-                         (f"term ({unit})", term)):
+    term = ((intensity if off is None else switch_off(intensity, off)) * on) * colour
+    for name, values in ((f"P ({unit})", dot), (f"f{unit[0]}", intensity), (f"term ({unit})", term)):
         probe.see(name, values, on)
     acc += term
 
@@ -474,14 +461,13 @@ def fragment_stage_float(stream: FloatFragmentStream):
 
     for i in range(cfg.n_lights):
         on = enabled[:, i]
-        k = np.minimum(tri["k"][t, i], 1.0)
         if cfg.diffuse_unit:
             fd = np.clip(np.einsum("ij,ij->i", normals, vector("light", i)), 0.0, 1.0)
-            acc_d += (fd * k * (on & lit["diffuse"]))[:, None] * tri["diffuse_color"][t, i]
+            acc_d += (fd * (on & lit["diffuse"]))[:, None] * tri["diffuse_color"][t, i]
         if cfg.specular_unit:
             x = np.clip(np.einsum("ij,ij->i", normals, vector("half", i)), 0.0, 1.0)
             fs = np.power(x, shininess)
-            acc_s += (fs * k * (on & lit["specular"]))[:, None] * tri["specular_color"][t, i]
+            acc_s += (fs * (on & lit["specular"]))[:, None] * tri["specular_color"][t, i]
     return combine_float(cfg, frags["gouraud"], frags["texel"], acc_d, acc_s)
 
 

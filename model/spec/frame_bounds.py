@@ -24,8 +24,7 @@ WARN_LSB = 16.0
 def frame_error_bound(cfg: EngineConfig, scene, steps: int) -> float:
     """Largest |fixed code − float colour · color_max| any pixel of the frame may show."""
     lights = len(scene.bump_lights)
-    unit_k = all(light.k in (0.0, 1.0) for light in scene.bump_lights)
-    stage = max(stage_bounds(cfg, obj.material.shininess, lights, unit_k).output_lsb
+    stage = max(stage_bounds(cfg, obj.material.shininess, lights).output_lsb
                 for obj in scene.objects)
     textured = any(obj.material.texture is not None for obj in scene.objects)
     return stage + dda_error_bound(cfg, steps) + (0.5 if textured else 0.0)
@@ -37,8 +36,7 @@ def shininess_warning(cfg: EngineConfig, scene) -> str | None:
     lights = len(scene.bump_lights)
     if not lights or not cfg.specular_unit:
         return None
-    unit_k = all(light.k in (0.0, 1.0) for light in scene.bump_lights)
-    bounds = [(stage_bounds(cfg, obj.material.shininess, min(lights, cfg.n_lights), unit_k).output_lsb, obj)
+    bounds = [(stage_bounds(cfg, obj.material.shininess, min(lights, cfg.n_lights)).output_lsb, obj)
               for obj in scene.objects]
     bound, obj = max(bounds, key=lambda pair: pair[0], default=(0.0, None))
     if bound <= WARN_LSB:

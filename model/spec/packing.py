@@ -7,7 +7,7 @@ Both directions work on whole columns (one NumPy pass per scalar field,
 never per record)::
 
     words = pack("bump_state", cfg, stream.triangles)     # (T, words) uint32
-    columns = unpack("bump_state", cfg, words)            # {"k": (T, n_lights) int64, ...}
+    columns = unpack("bump_state", cfg, words)            # {"enable": (T,) int64, ...}
 """
 
 from __future__ import annotations

@@ -39,7 +39,7 @@ def quantize_triangles(cfg: EngineConfig, float_triangles):
     ft = float_triangles
     _finite(ft, "triangle")
     tri = np.zeros(len(ft), dtype=triangle_dtype(cfg))
-    codes = {"k": unorm_code(ft["k"], cfg.k_one), "enable": ft["enable"]}
+    codes = {"enable": ft["enable"]}
     for name in ("light", "half", "light_vertex", "half_vertex"):
         if name in ft.dtype.names:
             codes[name] = signed_code(ft[name], cfg.vector_bits)

@@ -18,7 +18,7 @@ Adding a field is one line in one of the tuples below.
 The records (``RECORDS``):
 
 ``bump_state``
-    one triangle's state: per light slot its vectors, colours and k; the enables.
+    one triangle's state: per light slot its vectors and its colours (k folded in); the enables.
 ``fragment``
     a fragment as the rasterizer sends it (a palette index or a normal); with
     ``unit_switch``, its colour fragment's bits that turn each unit off.
@@ -149,7 +149,6 @@ LIGHT, LIGHT_VERTEX = _vectors("light")
 HALF, HALF_VERTEX = _vectors("half")
 DIFFUSE_COLOR = _rgb("diffuse_color", _uses("diffuse"))
 SPECULAR_COLOR = _rgb("specular_color", _uses("specular"))
-K = Field("k", lambda cfg: cfg.k_bits, False, (), "u4", "f8")
 GOURAUD = _rgb("gouraud")
 TEXEL = _rgb("texel")
 NORMAL = Field("normal", lambda cfg: cfg.normal_bits, True, (3,), "i4", "f8", lambda cfg: cfg.normal_source == "direct")
@@ -169,7 +168,7 @@ DIFFUSE_OFF, SPECULAR_OFF = _switch("diffuse"), _switch("specular")
 
 RECORDS = {record.name: record for record in (
     Record("bump_state", (
-        Slots("lights", (LIGHT, LIGHT_VERTEX, HALF, HALF_VERTEX, DIFFUSE_COLOR, SPECULAR_COLOR, K)),
+        Slots("lights", (LIGHT, LIGHT_VERTEX, HALF, HALF_VERTEX, DIFFUSE_COLOR, SPECULAR_COLOR)),
         Field("enable", lambda cfg: cfg.n_lights, False, (), "u2", "u2"),
         Field("power_table", None, dtype="i4"),
         Field("palette", None, dtype="i4"),
@@ -191,7 +190,6 @@ RECORDS = {record.name: record for record in (
     Record("light_op", (
         FIRST,
         Field("last", lambda cfg: 1),
-        K,
         NORMAL,
         GOURAUD,
         TEXEL,

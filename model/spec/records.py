@@ -67,11 +67,9 @@ def triangle_dtype(cfg: EngineConfig) -> np.dtype:
         In their place with ``light_vector`` / ``half_vector = "interpolated"``:
         the vector at each vertex, interpolated per fragment by its ``bary`` weights.
     diffuse_color, specular_color : uint16 (n_lights, 3)
-        Light colour times the material's diffuse / specular colour, ``color_bits``
-        codes (with the diffuse / specular unit).
-    k : uint32 (n_lights,)
-        Spot/attenuation factor, unsigned ``k_bits`` codes with 1.0 = 2**(k_bits-1);
-        codes above 1.0 saturate to 1.0.
+        The light's spot/attenuation factor k times its colour times the material's
+        diffuse / specular colour, ``color_bits`` codes (with the diffuse / specular
+        unit): the host folds k in, so the engine has no k of its own.
     enable : uint16
         Bit i enables light slot i for this triangle.
     power_table : int32

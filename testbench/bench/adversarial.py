@@ -252,7 +252,6 @@ def _output_variants(cfg, shininess, n, m, normals, halves, sign, size, rng):
     for unit, codes in (("specular", spec), ("diffuse", diffuse)):
         if unit in cfg.units:
             tri[f"{unit}_color"] = np.broadcast_to(_beside(codes, sign, cmax)[:, :, None], (count, n, 3))
-    tri["k"] = 1.0
     tri["enable"] = (1 << n) - 1
     tri["shininess"] = shininess
     # Every Gouraud code on every triangle: the one whose lit colour, times the texel, rounds by

@@ -96,7 +96,7 @@ def _skip_columns(fixed, reference) -> dict:
         "slots_disabled": skip["light_culling"].get("light_slots_disabled", 0),
         "unperturbed_fragments": skip.get("unperturbed", {}).get("fragments", 0),
         "ops_specification": work["specification"], "ops_saved_enabled_only": work["enabled_only"],
-        "ops_saved_unit_k": work["unit_k"], "ops_saved_black_colour": work["black_colour"],
+        "ops_saved_black_colour": work["black_colour"],
         "triangles_offscreen": skip["triangles"]["offscreen"], "triangles_culled": skip["triangles"]["culled"],
     }
 

@@ -156,15 +156,15 @@ def skip_table(rows) -> str:
 
 def fast_path_table(fast_paths) -> str:
     head = ["scene", "specification ms", "specification, lights culled", "fast stage ms",
-            *[f"without {p}" for p in ("enabled_only", "unit_k", "black_colour")],
-            "fragment-light ops", "left out: disabled", "k multiplies left out", "black"]
+            *[f"without {p}" for p in ("enabled_only", "black_colour")],
+            "fragment-light ops", "left out: disabled", "black"]
     lines = []
     for name, f in fast_paths.items():
         t, w = f["ms"], f["work"]
         lines.append([name, f"{t['specification']:.2f}", f"{t['specification_culled']:.2f}", f"{t['fast']:.2f}",
-                      f"{t['without_enabled_only']:.2f}", f"{t['without_unit_k']:.2f}",
+                      f"{t['without_enabled_only']:.2f}",
                       f"{t['without_black_colour']:.2f}", _num(w["specification"]), _num(w["enabled_only"]),
-                      _num(w["unit_k"]), _num(w["black_colour"])])
+                      _num(w["black_colour"])])
     return _table(head, lines)
 
 

@@ -58,11 +58,13 @@ def light_ops(stream: FragmentStream) -> tuple[np.ndarray, dict]:
     last[:-1] = frag_of[1:] != frag_of[:-1]
     tri = tris[t[frag_of]]
     per_op = {"first": first, "last": last, "normal": normals[frag_of],
-              "k": np.where(has_light, tri["k"][np.arange(len(slot)), slot], 0),
               "gouraud": frags["gouraud"][frag_of], "texel": frags["texel"][frag_of]}
     for name in set(field_axes("light_op", cfg)) - set(per_op):
         per_fragment = name in frags.dtype.names   # the weights and the units' off bits
         per_op[name] = frags[name][frag_of] if per_fragment else tri[name][np.arange(len(slot)), slot]
+    for name in ("diffuse_color", "specular_color"):
+        if name in per_op:   # the op of a fragment without a light has black colours
+            per_op[name] = np.where(has_light[:, None], per_op[name], 0)
     return frag_of, per_op
 
 

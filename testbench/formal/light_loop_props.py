@@ -4,8 +4,8 @@ Free inputs: the ``state`` and ``frag`` streams (any payloads) and
 ``ops.ready``. Assumed: both input streams keep the stream rules (a payload
 stays on its port until its transfer). The harness keeps its own count of
 the slots the head fragment still has to issue (the sequencing rule of
-``docs/rtl.md``: one op per enabled slot, lowest first; one op with k = 0
-when none is enabled or the fragment is skipped) and asserts:
+``docs/rtl.md``: one op per enabled slot, lowest first; one op with black
+colours when none is enabled or the fragment is skipped) and asserts:
 
 - the op stream keeps the stream rules;
 - ops are offered exactly while a fragment and a bump state are offered;
@@ -13,7 +13,7 @@ when none is enabled or the fragment is skipped) and asserts:
   with the last op of a fragment that ends its triangle;
 - ``first``/``last`` bracket each fragment's op sequence;
 - each op carries the fragment's normal, Gouraud colour and texel, and the
-  slot's vectors (or vertex vectors), colours and k (k = 0 for the lone op of a
+  slot's vectors (or vertex vectors) and colours (black for the lone op of a
   fragment without a light), so no light is skipped, repeated or reordered.
 """
 
@@ -86,14 +86,15 @@ class LightLoopProperties(wiring.Component):
                 Assert(op.normal.as_value() == frag.normal.as_value(), "an op with another fragment's normal"),
                 Assert(op.gouraud.as_value() == frag.gouraud.as_value(), "an op with another fragment's colour"),
                 Assert(op.texel.as_value() == frag.texel.as_value(), "an op with another fragment's texel"),
-                Assert(op.k == _lowest(mask, [bump.lights[i].k for i in range(n)], 0), "an op with the wrong k"),
             ]
             for name, _ in bump.lights.shape().elem_shape:
-                if name != "k":
-                    values = [bump.lights[i][name].as_value() for i in range(n)]
-                    with m.If(mask != 0):
-                        m.d.comb += Assert(op[name].as_value() == _lowest(mask, values, values[0]),
-                                           f"an op with the wrong slot's {name}")
+                values = [bump.lights[i][name].as_value() for i in range(n)]
+                with m.If(mask != 0):
+                    m.d.comb += Assert(op[name].as_value() == _lowest(mask, values, values[0]),
+                                       f"an op with the wrong slot's {name}")
+                if name.endswith("_color"):
+                    with m.If(mask == 0):
+                        m.d.comb += Assert(op[name].as_value() == 0, f"a fragment without a light with a {name}")
 
         with m.If(op_out):
             m.d.sync += [remaining.eq(later), started.eq(later != 0)]

@@ -81,7 +81,7 @@ PAPER_SWEEP = SweepSpec(
 ACCURACY_SWEEP = SweepSpec(
     name="accuracy", mode="each",
     base={"n_lights": 1, "normal_bits": 8, "vector_bits": 8, "color_bits": 8, "intensity_frac_bits": 8,
-          "k_bits": 8, "power_data_bits": 8, "power_addr_bits": 6},
+          "power_data_bits": 8, "power_addr_bits": 6},
     values={
         "n_lights": [1, 4],
         "normal_bits": [6, 8, 10],

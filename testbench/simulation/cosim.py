@@ -123,7 +123,7 @@ def _fragment_inputs(stream: FragmentStream, i: int) -> dict:
     frag = stream.fragments[i]
     tri = stream.triangles[frag["triangle"]]
     inputs = {"gouraud": frag["gouraud"].tolist(), "texel": frag["texel"].tolist(),
-              "enable": int(tri["enable"]), "k": tri["k"].tolist()}
+              "enable": int(tri["enable"])}
     if stream.cfg.normal_source == "palette":
         inputs.update(index=int(frag["index"]), palette=int(tri["palette"]),
                       normal=stream.palettes[int(tri["palette"]), int(frag["index"])].tolist())

@@ -40,7 +40,6 @@ _ARITHMETIC = {
     "diffuse_clamp_one": lambda cfg: cfg.diffuse_unit,
     "specular_clamp_zero": lambda cfg: cfg.specular_unit,
     "power_addr_clamp": lambda cfg: cfg.specular_unit,
-    "k_saturate": lambda cfg: True,
     "diffuse_saturate": lambda cfg: True,
     "final_saturate": lambda cfg: cfg.specular_unit and cfg.pipeline_order == "diffuse-texture-specular",
 }

@@ -43,7 +43,7 @@ CORNERS = 2_000_000
 # the dot product of two 4-bit vectors has 24, the power generator 8 entries of 6 bits
 # (4 octaves of log addressing), 4 weight bits; 4-bit colours.
 REDUCED = EngineConfig(n_lights=2, normal_source="direct", normal_bits=4, vector_bits=4, intensity_frac_bits=6,
-                       power_addr_bits=3, power_data_bits=6, power_weight_bits=4, k_bits=5, color_bits=4,
+                       power_addr_bits=3, power_data_bits=6, power_weight_bits=4, color_bits=4,
                        interp_frac_bits=8)
 
 
@@ -148,10 +148,6 @@ def stage_checks(cfg: EngineConfig) -> list[StageCheck]:
     checks.append(StageCheck(
         "specular_intensity", read[:1], lambda x: {"fs": stages.specular_intensity(nearest, x["entry"])},
         lambda c: {"fs": _read(nearest, c["entry"], c["entry"], np.zeros_like(c["entry"]))}, label="nearest"))
-    checks.append(StageCheck(
-        "modulate_k", (Input("i", cfg.intensity_bits), Input("k", cfg.k_bits)),
-        lambda x: {"out": stages.modulate_k(cfg, x["i"], stages.saturate_k(cfg, x["k"]))},
-        lambda c: {"out": model.modulate_k(cfg, c["i"], c["k"])}))
     checks.append(StageCheck(
         "switch_off", (Input("i", cfg.intensity_bits), Input("off", 1)),
         lambda x: {"out": stages.switch_off(x["i"], x["off"])},

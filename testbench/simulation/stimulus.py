@@ -38,7 +38,7 @@ def random_float_stream(cfg: EngineConfig, fragments: int, triangles: int, seed:
     columns = dict(light=light, half=half,
                    diffuse_color=rng.uniform(0, color_max, (triangles, n, 3)),
                    specular_color=rng.uniform(0, color_max, (triangles, n, 3)),
-                   k=1.0, enable=rng.integers(0, 1 << n, triangles),
+                   enable=rng.integers(0, 1 << n, triangles),
                    shininess=rng.choice(np.asarray(shininess, dtype=np.float64), triangles))
     for name, centre in (("light_vertex", light), ("half_vertex", half)):
         if name in tri.dtype.names:

@@ -2,7 +2,7 @@
 
 ``stress_stream`` draws a random stream (:mod:`gbump.testbench.simulation.stimulus`) and
 pushes part of it to the saturation corners: bright light colours (lit and
-final colours past the maximum), k codes above 1.0, bump normals and
+final colours past the maximum), bump normals and
 vectors longer than one at their largest codes (B·L and B·H above 1.0,
 the power address past the last entry), several shininess values (power
 table reloads) and, in palette mode, two palettes chosen per triangle
@@ -31,8 +31,6 @@ def stress_stream(cfg: EngineConfig, fragments: int = 2000, triangles: int = 40,
     # Every enable pattern at least once (when there are triangles enough), the rest at random.
     patterns = min(len(tri), 1 << cfg.n_lights)
     tri["enable"][:patterns] = rng.permutation(1 << cfg.n_lights)[:patterns]
-    # k anywhere in its code range: above 2**(k_bits-1) it saturates to 1.0.
-    tri["k"] = rng.integers(0, 1 << cfg.k_bits, tri["k"].shape)
     # A quarter of the triangles get vectors of length sqrt(3) at the largest code.
     long_vectors = rng.random(len(tri)) < 0.25
     top = cfg.vector_one - 1
