@@ -107,6 +107,22 @@ def test_specular_free_material_and_k_factors():
     assert error.max() <= frame_error_bound(cfg, scene, frame.stats["dda_max_steps"])
 
 
+def test_k_rounds_once_in_the_folded_colour_by_up_to_half_a_code():
+    # A k that puts k · 0.6 just below the half code 100.5 / 255: the folded red rounds down by
+    # almost half a code, the colour term the bound charges (no k term of its own), and no more.
+    cfg = EngineConfig(normal_source="direct")
+    k = (100.5 - 1e-6) / (0.6 * cfg.color_max)
+    scene = parse_scene(scene_text("k-factors").replace("k = 0.5", f"k = {k!r}"))
+    frame = build_frame(scene, cfg, SIZE)
+    fixed, floats = render_frame(frame, "fixed"), render_frame(frame, "float")
+    folded = floats.float_stream.triangles["diffuse_color"][:, 0]
+    assert np.allclose(folded, k * np.array([0.6, 0.4, 0.2]), rtol=0, atol=1e-15)
+    rounding = np.abs(fixed.stream.triangles["diffuse_color"][:, 0] - folded * cfg.color_max)
+    assert 0.4999 < rounding.max() <= 0.5
+    error = np.abs(fixed.image - floats.image * cfg.color_max)
+    assert error.max() <= frame_error_bound(cfg, scene, frame.stats["dda_max_steps"])
+
+
 def test_metrics():
     a = np.zeros((4, 4, 3))
     b = a.copy()
