@@ -23,7 +23,7 @@ from amaranth.hdl import Cat, Module, Signal, Value, signed, unsigned
 
 from gbump.model.spec.packing import get_bits, put_bits, words_for
 
-from gbump.testbench.simulation.verilator.build import CFLAGS, FLAGS, LIBRARY, cache_root, compile_library, \
+from gbump.testbench.simulation.verilator.build import CFLAGS, FLAGS, LDFLAGS, LIBRARY, cache_root, compile_library, \
     verilator_version
 
 __all__ = ["Port", "CompiledCircuit", "compile_circuit"]
@@ -124,7 +124,7 @@ def compile_circuit(inputs, build, log=None) -> CompiledCircuit:
               f"#define CIRCUIT_OUT_WORDS {words_for(len(bus_out))}\n").encode()
     files = {f"{TOP}.v": text, "circuit_ports.h": header, "circuit.cpp": HARNESS.read_bytes()}
     digest = hashlib.sha256()
-    for part in (*files.values(), " ".join(FLAGS + (CFLAGS,) + _MAKE).encode()):
+    for part in (*files.values(), " ".join(FLAGS + (CFLAGS, LDFLAGS) + _MAKE).encode()):
         digest.update(hashlib.sha256(part).digest())
     directory = cache_root() / f"circuit-{digest.hexdigest()[:16]}-{verilator_version()}"
     seconds, cached = compile_library(directory, files, TOP, {"circuit": TOP},
