@@ -109,7 +109,6 @@ class BlendingUnit(wiring.Component):
         m.d.comb += [advance.eq(~self.color.valid | self.color.ready), self.ops.ready.eq(advance)]
 
         rgb = rgb_layout(cfg)
-        dot = signed(cfg.dot_bits)
         intensity = unsigned(cfg.intensity_bits)
         sums = data.ArrayLayout(unsigned(cfg.accum_bits), 3)
         # With the unit switch, each unit's off bit travels beside its colour to stage 3.
@@ -144,7 +143,7 @@ class BlendingUnit(wiring.Component):
         if interpolated_vectors(cfg):
             op = _interpolation_stage(cfg, register, op, op_valid)
             op_valid = op.valid
-        s1 = register("dot", {**carried, **{f"{unit}_dot": dot for unit in units}}, {
+        s1 = register("dot", {**carried, **{f"{unit}_dot": signed(cfg.dot_bits_of(unit)) for unit in units}}, {
             "valid": op_valid, **{key: op[key] for key in carried if key != "valid"},
             **{f"{unit}_dot": stages.raw_dot(op.normal, op[VECTOR_OF[unit]]) for unit in units},
         })
@@ -218,8 +217,8 @@ def _interpolation_stage(cfg, register, op, valid):
     interpolated = interpolated_vectors(cfg)
     consumed = {"bary", *(f"{vector}_vertex" for vector in interpolated)}
     passed = {name: field.shape for name, field in op_layout(cfg) if name not in consumed}
-    vector_shape = vector_layout(cfg.vector_bits)
-    return register("interpolated", {"valid": 1, **passed, **dict.fromkeys(interpolated, vector_shape)}, {
+    return register("interpolated", {"valid": 1, **passed,
+                                     **{vector: vector_layout(cfg.vector_bits_of(vector)) for vector in interpolated}}, {
         "valid": valid, **{name: op[name] for name in passed},
         **{vector: stages.interpolate_vector(cfg, op[f"{vector}_vertex"], op.bary) for vector in interpolated},
     })

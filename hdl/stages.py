@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from amaranth.hdl import Cat, Const, Mux, Value
 
-from gbump.model.config import EngineConfig
+from gbump.model.config import VECTOR_OF_UNIT, EngineConfig
 
 __all__ = [
     "round_shift", "mul_unorm", "at_most", "positive_part", "raw_dot", "dot_value", "diffuse_intensity",
@@ -53,13 +53,13 @@ def positive_part(value) -> Value:
 def interpolate_vector(cfg: EngineConfig, vertices, weights) -> Value:
     """``(Σ_j w_j V_j + 2**(ifb-1)) >> ifb`` per component, an arithmetic shift (round half up).
 
-    ``vertices[j][c]`` signed ``vector_bits`` codes, ``weights[j]`` U1.ifb
+    ``vertices[j][c]`` signed codes of the vector's width, ``weights[j]`` U1.ifb
     summing to 1.0: nine products and, per component, two adders and the
     rounding adder. A convex combination stays inside the codes' range, so
-    the low ``vector_bits`` of the shifted sum are the whole result; three
-    signed components, x lowest, as a :func:`vector_layout` takes them.
+    the low bits of the shifted sum, as many as a code has, are the whole result;
+    three signed components, x lowest, as a :func:`vector_layout` takes them.
     """
-    ifb, vb = cfg.interp_frac_bits, cfg.vector_bits
+    ifb, vb = cfg.interp_frac_bits, len(Value.cast(vertices[0][0]))
     components = []
     for c in range(3):
         total = vertices[0][c] * weights[0] + vertices[1][c] * weights[1] + vertices[2][c] * weights[2]
@@ -68,23 +68,25 @@ def interpolate_vector(cfg: EngineConfig, vertices, weights) -> Value:
 
 
 def raw_dot(normal, vector) -> Value:
-    """B·V exactly: three signed products and two adders (``dot_bits`` wide)."""
+    """B·V exactly: three signed products and two adders (``dot_bits_of(unit)`` wide)."""
     return normal[0] * vector[0] + normal[1] * vector[1] + normal[2] * vector[2]
 
 
-def dot_value(cfg: EngineConfig, dot) -> Value:
+def dot_value(cfg: EngineConfig, dot, unit: str) -> Value:
     """The raw dot product rescaled to 1.0 = 2**dot_frac_bits: two shifted adders.
 
     Codes carry 1.0 as ``2**(bits-1) - 1``; ``1 + 2**-(nb-1) + 2**-(vb-1)``
     undoes that scale (``gbump.model.spec.fragment.dot_value``). The shifts are
     arithmetic, so the sign of the raw product is kept.
     """
-    return dot + dot.shift_right(cfg.normal_bits - 1) + dot.shift_right(cfg.vector_bits - 1)
+    vb = cfg.vector_bits_of(VECTOR_OF_UNIT[unit])
+    return dot + dot.shift_right(cfg.normal_bits - 1) + dot.shift_right(vb - 1)
 
 
 def diffuse_intensity(cfg: EngineConfig, dot) -> Value:
     """``fd = min(round(max(B·L, 0)), 1.0)`` in U1.f, from the raw dot product."""
-    fd = round_shift(positive_part(dot_value(cfg, dot)), cfg.dot_frac_bits - cfg.intensity_frac_bits)
+    shift = cfg.dot_frac_bits_of("diffuse") - cfg.intensity_frac_bits
+    fd = round_shift(positive_part(dot_value(cfg, dot, "diffuse")), shift)
     return at_most(fd, cfg.intensity_one)[:cfg.intensity_bits]
 
 
@@ -96,7 +98,7 @@ def power_address(cfg: EngineConfig, dot) -> Value:
     ``1 - min(max(B·H, 0), 1)``.
     """
     F, w = cfg.dot_frac_bits, cfg.power_weight_frac
-    x = positive_part(dot_value(cfg, dot))
+    x = positive_part(dot_value(cfg, dot, "specular"))
     if cfg.power_addressing == "linear":
         scaled = x.shift_left(cfg.power_addr_bits) - x
         addr = round_shift(scaled.as_unsigned(), F - w)

@@ -47,6 +47,9 @@ REMOVED_FIELDS = {
 
 # The two blending units of section 4, in pipeline order; ``<unit>_unit`` says which an engine has.
 UNITS = ("diffuse", "specular")
+# The vector each unit dots with the normal, and the field that gives each vector's width.
+VECTOR_OF_UNIT = {"diffuse": "light", "specular": "half"}
+_WIDTH_FIELDS = {"light": "light_bits", "half": "vector_bits"}
 
 _DEFAULTS = {
     "n_lights": 4,
@@ -54,6 +57,7 @@ _DEFAULTS = {
     "palette_index_bits": 8,
     "normal_bits": 14,
     "vector_bits": 14,
+    "light_bits": 11,
     "intensity_frac_bits": 9,
     "power_addr_bits": 8,
     "power_data_bits": 10,
@@ -89,7 +93,9 @@ class EngineConfig:
     normal_source: str = _choice(NORMAL_SOURCES, "bump normals from a palette (8-bit index) or direct per fragment")
     palette_index_bits: int = _int(1, 8, "palette index width; the palette holds 2**bits normals")
     normal_bits: int = _int(4, 18, "bump-normal component width, signed, 1.0 = 2**(bits-1) - 1")
-    vector_bits: int = _int(4, 18, "light and half vector component width, signed, 1.0 = 2**(bits-1) - 1")
+    vector_bits: int = _int(4, 18, "half vector H component width, signed, 1.0 = 2**(bits-1) - 1")
+    light_bits: int = _int(4, 18, "light vector L component width, signed, 1.0 = 2**(bits-1) - 1 (its error, "
+                                  "unlike H's, is not multiplied by the shininess)")
     intensity_frac_bits: int = _int(4, 16, "fraction bits of the diffuse/specular intensities (U1.f)")
     power_addr_bits: int = _int(2, 12, "power-table address width; 2**bits entries")
     power_data_bits: int = _int(2, 17, "power-table entry width, unsigned, 1.0 = 2**(bits-1)")
@@ -119,10 +125,12 @@ class EngineConfig:
         self._check_relations()
 
     def _check_relations(self):
-        if self.intensity_frac_bits > self.dot_frac_bits:
-            raise ConfigError(
-                f"EngineConfig.intensity_frac_bits must be at most normal_bits + vector_bits - 2 "
-                f"= {self.dot_frac_bits}, not {self.intensity_frac_bits}")
+        for unit in self.units:
+            if self.intensity_frac_bits > self.dot_frac_bits_of(unit):
+                vector = _WIDTH_FIELDS[VECTOR_OF_UNIT[unit]]
+                raise ConfigError(
+                    f"EngineConfig.intensity_frac_bits must be at most normal_bits + {vector} - 2 "
+                    f"= {self.dot_frac_bits_of(unit)}, not {self.intensity_frac_bits}")
         if self.power_data_bits - 1 > self.intensity_frac_bits:
             raise ConfigError(
                 f"EngineConfig.power_data_bits must be at most intensity_frac_bits + 1 "
@@ -145,19 +153,26 @@ class EngineConfig:
         """``2**(normal_bits-1)``: one more than the code of 1.0, the bound of a component's codes."""
         return 1 << (self.normal_bits - 1)
 
-    @property
-    def vector_one(self) -> int:
-        return 1 << (self.vector_bits - 1)
+    def vector_bits_of(self, vector: str) -> int:
+        """Component width of the vector ``"light"`` (L, ``light_bits``) or ``"half"`` (H, ``vector_bits``)."""
+        return getattr(self, _WIDTH_FIELDS[vector])
+
+    def vector_one_of(self, vector: str) -> int:
+        """``2**(bits-1)`` of the vector's width: one more than the code of 1.0."""
+        return 1 << (self.vector_bits_of(vector) - 1)
+
+    def dot_frac_bits_of(self, unit: str) -> int:
+        """Fraction bits of the unit's raw dot product, B·L (diffuse) or B·H (specular)."""
+        return self.normal_bits + self.vector_bits_of(VECTOR_OF_UNIT[unit]) - 2
+
+    def dot_bits_of(self, unit: str) -> int:
+        """Signed width that holds any raw dot product of the unit's three component products."""
+        return self.normal_bits + self.vector_bits_of(VECTOR_OF_UNIT[unit]) + 1
 
     @property
     def dot_frac_bits(self) -> int:
-        """Fraction bits of a raw dot product B·V."""
-        return self.normal_bits + self.vector_bits - 2
-
-    @property
-    def dot_bits(self) -> int:
-        """Signed width that holds any raw dot product of three component products."""
-        return self.normal_bits + self.vector_bits + 1
+        """Fraction bits of the raw B·H, which the power table's address is made from."""
+        return self.dot_frac_bits_of("specular")
 
     @property
     def intensity_one(self) -> int:

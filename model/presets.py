@@ -17,13 +17,13 @@ PRESETS = {
     # The paper's lower figure: narrow widths, diffuse only, two light slots
     # (the built-in scenes have at most two bump lights).
     "paper-lean": {
-        "n_lights": 2, "normal_bits": 6, "vector_bits": 8, "intensity_frac_bits": 6,
+        "n_lights": 2, "normal_bits": 6, "light_bits": 8, "intensity_frac_bits": 6,
         "color_bits": 6, "power_addr_bits": 4, "power_data_bits": 4, "specular_unit": False,
     },
     "default": {},
     # Wide direct normals and vectors, a large fine power table: the smallest error, at a price.
     "high-fidelity": {
-        "normal_source": "direct", "normal_bits": 12, "vector_bits": 18, "intensity_frac_bits": 14,
+        "normal_source": "direct", "normal_bits": 12, "vector_bits": 18, "light_bits": 18, "intensity_frac_bits": 14,
         "power_addr_bits": 10, "power_data_bits": 12,
     },
 }

@@ -131,7 +131,7 @@ def code_stream(cfg: EngineConfig, seed: int, triangles: int, per_triangle, *, e
         return rng.integers(0, top + 1, size=shape)
 
     tri = fill("bump_state", np.zeros(triangles, dtype=triangle_dtype(cfg)),
-               light=signed(cfg.vector_bits, (triangles, n, 3)),
+               light=signed(cfg.light_bits, (triangles, n, 3)),
                half=signed(cfg.vector_bits, (triangles, n, 3)),
                diffuse_color=unsigned(cfg.color_max, (triangles, n, 3)),
                specular_color=unsigned(cfg.color_max, (triangles, n, 3)),
@@ -146,7 +146,7 @@ def code_stream(cfg: EngineConfig, seed: int, triangles: int, per_triangle, *, e
     normals = signed(cfg.normal_bits, (total, 3))
     for name in ("light_vertex", "half_vertex"):
         if name in tri.dtype.names:
-            tri[name] = signed(cfg.vector_bits, (triangles, n, 3, 3))
+            tri[name] = signed(cfg.vector_bits_of(name.removesuffix("_vertex")), (triangles, n, 3, 3))
     if "bary" in frag.dtype.names:
         frag["bary"] = _weights(rng, cfg.interp_frac_bits, total, extreme)
     normals[rng.random(total) < 0.2] = (0, 0, cfg.normal_one - 1)

@@ -63,7 +63,7 @@ def test_pareto_fronts_keep_what_nothing_beats():
 
 def test_summaries_pool_the_scenes():
     row = {"point": "p", "normal_source": "palette", "bump_filter": "nearest", "normal_bits": 10, "vector_bits": 16,
-           "color_bits": 8, "power_addr_bits": 8, "power_data_bits": 9, "model_ms": 2.0, "model_equal": True,
+           "light_bits": 11, "color_bits": 8, "power_addr_bits": 8, "power_data_bits": 9, "model_ms": 2.0, "model_equal": True,
            "bound_float": 9.0}
     rows = [dict(row, psnr_float=40.0, max_float=3.0, mean_float=0.2, psnr_ideal=30.0, max_ideal=9.0, mean_ideal=1.0),
             dict(row, psnr_float=math.inf, max_float=0.0, mean_float=0.0, psnr_ideal=30.0, max_ideal=4.0,
@@ -78,11 +78,11 @@ def test_summaries_pool_the_scenes():
 def test_the_sweeps_hold_what_the_issue_asks_for():
     names = [p.name for p in FULL]
     assert len(set(names)) == len(names) and {p.name for p in QUICK} <= set(names)
-    varied = {field for p in FULL for field in ("normal_bits", "vector_bits", "color_bits", "power_addr_bits",
-                                                 "power_data_bits", "normal_source")
+    varied = {field for p in FULL for field in ("normal_bits", "vector_bits", "light_bits", "color_bits",
+                                                 "power_addr_bits", "power_data_bits", "normal_source")
               if getattr(p.cfg, field) != getattr(FULL[0].cfg, field)}
-    assert varied == {"normal_bits", "vector_bits", "color_bits", "power_addr_bits", "power_data_bits",
-                      "normal_source"}
+    assert varied == {"normal_bits", "vector_bits", "light_bits", "color_bits", "power_addr_bits",
+                      "power_data_bits", "normal_source"}
     assert {p.bump_filter for p in FULL} == {"nearest", "bilinear"}
     with pytest.raises(ConfigError, match="nearest bump filtering only"):
         BenchPoint("bad", FULL[0].cfg, "bilinear")

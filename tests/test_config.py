@@ -52,6 +52,8 @@ def test_bool_field_rejects_int(name):
 def test_relations_between_fields():
     with pytest.raises(ConfigError, match=r"intensity_frac_bits must be at most normal_bits \+ vector_bits - 2 = 6, not 8"):
         EngineConfig(normal_bits=4, vector_bits=4, intensity_frac_bits=8, power_data_bits=5)
+    with pytest.raises(ConfigError, match=r"intensity_frac_bits must be at most normal_bits \+ light_bits - 2 = 7, not 8"):
+        EngineConfig(normal_bits=4, light_bits=5, intensity_frac_bits=8, power_data_bits=5)
     limit = EngineConfig().intensity_frac_bits + 1
     with pytest.raises(ConfigError, match=f"power_data_bits must be at most intensity_frac_bits \\+ 1 = {limit}, not 12"):
         EngineConfig(power_data_bits=12)

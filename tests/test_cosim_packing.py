@@ -50,7 +50,7 @@ def test_packing_matches_a_reference_integer():
     record = {"light": np.array([[[-3, 5, 2]]]), "diffuse_color": np.array([[[200, 0, 7]]]),
               "enable": np.array([1])}
     (value,) = as_ints(pack("bump_state", cfg, record))
-    vb, cb = cfg.vector_bits, cfg.color_bits
+    vb, cb = cfg.light_bits, cfg.color_bits  # L's width
     expected = ((-3) & (2**vb - 1)) | (5 << vb) | (2 << 2 * vb)
     expected |= (200 | 7 << 2 * cb) << 3 * vb
     expected |= 1 << (3 * vb + 3 * cb)

@@ -13,7 +13,7 @@ from gbump.testbench.formal.run import prove
 
 # The narrowest widths the configuration allows: the proofs are about structure and
 # saturation, which these widths exercise as well as wide ones, at a fraction of the cost.
-SMALL = EngineConfig(n_lights=2, normal_bits=4, vector_bits=4, intensity_frac_bits=4, power_addr_bits=2,
+SMALL = EngineConfig(n_lights=2, normal_bits=4, vector_bits=4, light_bits=4, intensity_frac_bits=4, power_addr_bits=2,
                      power_data_bits=3, color_bits=4, palette_index_bits=1, normal_source="direct")
 # The same with both vectors interpolated: one stage more, weights of the fewest fraction bits.
 INTERPOLATED = SMALL.replace(light_vector="interpolated", half_vector="interpolated", interp_frac_bits=8)

@@ -15,9 +15,9 @@ from gbump.testbench.simulation.stimulus import random_stream, unit
 
 CONFIGS = [
     EngineConfig(normal_source="direct"),
-    EngineConfig(normal_source="direct", normal_bits=6, vector_bits=8, intensity_frac_bits=8,
+    EngineConfig(normal_source="direct", normal_bits=6, vector_bits=8, light_bits=8, intensity_frac_bits=8,
                  power_addr_bits=6, power_data_bits=7),
-    EngineConfig(normal_source="direct", normal_bits=16, vector_bits=16, power_addr_bits=10,
+    EngineConfig(normal_source="direct", normal_bits=16, vector_bits=16, light_bits=16, power_addr_bits=10,
                  intensity_frac_bits=14, power_data_bits=12, pipeline_order="texture-blend"),
 ]
 
@@ -46,15 +46,17 @@ def test_dot_stage_within_bound_and_tight(cfg):
     v = signed_code(vectors, cfg.vector_bits)
     assert np.linalg.norm(decode_signed(b, cfg.normal_bits) - normals, axis=1).max() <= bound.normal
     dot = raw_dot(b, v)
-    err = np.abs(dot_value(cfg, dot) / 2.0 ** cfg.dot_frac_bits - np.einsum("ij,ij->i", normals, vectors))
+    err = np.abs(dot_value(cfg, dot, "specular") / 2.0 ** cfg.dot_frac_bits - np.einsum("ij,ij->i", normals, vectors))
     assert err.max() <= bound.dot
     # Reached where the normal's error dominates (the default); where normal and
     # vector widths are close, both errors cannot be worst at once.
     tight = 0.85 if cfg.vector_bits - cfg.normal_bits >= 6 else 0.6
     assert err.max() >= tight * bound.dot
-    fd = diffuse_intensity(cfg, dot) / cfg.intensity_one
+    # The diffuse intensity from B·L, L at light_bits.
+    fd = diffuse_intensity(cfg, raw_dot(b, signed_code(vectors, cfg.light_bits))) / cfg.intensity_one
     fd_err = np.abs(fd - np.clip(np.einsum("ij,ij->i", normals, vectors), 0, 1))
     assert fd_err.max() <= bound.diffuse
+    tight = 0.85 if cfg.light_bits - cfg.normal_bits >= 6 else 0.6
     assert fd_err.max() >= 0.8 * tight * bound.diffuse
 
 
@@ -70,7 +72,7 @@ def test_power_table_stage_within_bound_and_tight(cfg, generator, shininess):
     x = np.concatenate([np.linspace(0, 1, 100_001), 1 - np.linspace(0, 4, 4001) / cfg.power_entries,
                         np.geomspace(1e-6, 1, 20_001), 1 - np.geomspace(1e-7, 1, 20_001)])
     dot = np.floor(x * 2.0 ** cfg.dot_frac_bits).astype(np.int64)
-    exact = np.minimum(dot_value(cfg, dot) / 2.0 ** cfg.dot_frac_bits, 1.0) ** shininess
+    exact = np.minimum(dot_value(cfg, dot, "specular") / 2.0 ** cfg.dot_frac_bits, 1.0) ** shininess
     fs = specular_intensity(cfg, table, np.zeros(len(x), np.intp), power_address(cfg, dot)) / cfg.intensity_one
     err = np.abs(fs - exact)
     # With an exact dot product only the address's and the entries' roundings remain.
@@ -155,7 +157,7 @@ def rounding_diffuse_stream(cfg, count, rng):
     tilt = rng.choice([0.0, 0.1, 0.3, 0.6], (len(normals), 1))
     lights = unit(normals + rng.normal(size=normals.shape) * tilt)
     fd = np.clip(np.einsum("ij,ij->i", normals, lights), 0, 1)
-    dot = raw_dot(signed_code(normals, cfg.normal_bits), signed_code(lights, cfg.vector_bits))
+    dot = raw_dot(signed_code(normals, cfg.normal_bits), signed_code(lights, cfg.light_bits))
     best = np.argsort(diffuse_intensity(cfg, dot) / cfg.intensity_one - fd)[:count]
     normals, lights = normals[best], lights[best]
     codes, texels = cmax + 1, np.array([cmax, cmax - 1, cmax - 2, cmax - 3])
@@ -171,11 +173,12 @@ def rounding_diffuse_stream(cfg, count, rng):
     return FloatFragmentStream(cfg, tri, frag)
 
 
-@pytest.mark.parametrize("widths,reached", [({}, 0.85), ({"normal_bits": 10, "intensity_frac_bits": 10}, 1 / 1.5)],
+@pytest.mark.parametrize("widths,reached", [({}, 0.8), ({"normal_bits": 10, "intensity_frac_bits": 10, "light_bits": 14}, 1 / 1.5)],
                          ids=["default", "nb10"])
 def test_whole_diffuse_path_nearly_reaches_its_bound(widths, reached):
     # nb10: 10-bit normals beside 10 intensity bits, where the normal's rounding dominates the fd
-    # error; it is held to the bounds' rule (within 1.5x of the worst found), the default to more.
+    # error; it is held to the bounds' rule (within 1.5x of the worst found), the default to more
+    # (its 11-bit L rounds by up to half a code per component, which the search meets only in part).
     cfg = EngineConfig(normal_source="direct", specular_unit=False).replace(**widths)
     floats = rounding_diffuse_stream(cfg, 300, np.random.default_rng(5))
     fixed = quantize_stream(floats)
@@ -199,11 +202,10 @@ def test_a_highlight_peak_reads_the_last_entry_and_diffuse_reaches_one(cfg):
         cfg = cfg.replace(power_interp="nearest")
     axes = np.vstack([np.eye(3), -np.eye(3)])
     b = signed_code(axes, cfg.normal_bits)
-    v = signed_code(axes, cfg.vector_bits)
-    dot = raw_dot(b, v)
     # The last entry with weight 0 (the address carries the weight's fraction bits).
-    assert np.all(power_address(cfg, dot) == (cfg.power_entries - 1) << cfg.power_weight_frac)
-    assert np.all(diffuse_intensity(cfg, dot) == cfg.intensity_one)
+    assert np.all(power_address(cfg, raw_dot(b, signed_code(axes, cfg.vector_bits)))
+                  == (cfg.power_entries - 1) << cfg.power_weight_frac)
+    assert np.all(diffuse_intensity(cfg, raw_dot(b, signed_code(axes, cfg.light_bits))) == cfg.intensity_one)
     # The whole stage: a white highlight on a black texel is white.
     floats = aligned_diffuse_stream(cfg.replace(n_lights=1), 1, np.random.default_rng(0))
     floats.triangles["light"] = (0.0, 0.0, 1.0)

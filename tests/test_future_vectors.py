@@ -22,7 +22,7 @@ def test_renderer_fills_weights_and_vertex_vectors():
     assert np.ptp(bary[:, 0]) > (1 << cfg.interp_frac_bits) // 2   # weights vary across triangles
     tri = stream.triangles[np.unique(stream.fragments["triangle"])]
     for name in ("light_vertex", "half_vertex"):
-        vectors = tri[name][:, :2].astype(np.float64) / cfg.vector_one   # the scene's two bump lights
+        vectors = tri[name][:, :2].astype(np.float64) / (cfg.vector_one_of(name.removesuffix("_vertex")) - 1)   # 1.0 is one below; the scene's two bump lights
         assert np.allclose(np.linalg.norm(vectors, axis=-1), 1.0, atol=1e-3)
         # The three vertices' vectors differ: each is in its own vertex's frame.
         assert np.abs(vectors[:, :, 0] - vectors[:, :, 1]).max() > 0.01

@@ -18,7 +18,7 @@ from gbump.testbench.gates.sweep import ACCURACY_SWEEP, PAPER_SWEEP, parse_sweep
 pytestmark = pytest.mark.xdist_group("gates")
 
 # A small engine: the same units as the paper's, narrow enough to synthesize in seconds.
-SMALL = EngineConfig(n_lights=1, normal_bits=6, vector_bits=6, intensity_frac_bits=6, power_addr_bits=4,
+SMALL = EngineConfig(n_lights=1, normal_bits=6, vector_bits=6, light_bits=6, intensity_frac_bits=6, power_addr_bits=4,
                      power_data_bits=5, color_bits=4, palette_index_bits=3)
 
 

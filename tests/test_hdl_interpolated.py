@@ -39,7 +39,7 @@ from hdl_testing import SMALL, code_stream, comb_eval
 BOTH = {"half_vector": "interpolated", "light_vector": "interpolated"}
 
 # Narrow widths make a one-code difference of an interpolated vector reach the colour.
-NARROW = EngineConfig(n_lights=2, normal_bits=6, vector_bits=5, intensity_frac_bits=6, power_addr_bits=3,
+NARROW = EngineConfig(n_lights=2, normal_bits=6, vector_bits=5, light_bits=5, intensity_frac_bits=6, power_addr_bits=3,
                       power_data_bits=5, color_bits=6, interp_frac_bits=8, normal_source="direct")
 
 CONFIGS = {
@@ -52,9 +52,9 @@ CONFIGS = {
 
 STAGE_CONFIGS = {
     "default": EngineConfig(**BOTH),
-    "narrowest": EngineConfig(normal_bits=4, vector_bits=4, intensity_frac_bits=4, power_data_bits=2,
+    "narrowest": EngineConfig(normal_bits=4, vector_bits=4, light_bits=4, intensity_frac_bits=4, power_data_bits=2,
                               interp_frac_bits=8, **BOTH),
-    "widest": EngineConfig(normal_bits=18, vector_bits=18, intensity_frac_bits=16, interp_frac_bits=24, **BOTH),
+    "widest": EngineConfig(normal_bits=18, vector_bits=18, light_bits=18, intensity_frac_bits=16, interp_frac_bits=24, **BOTH),
     "odd": EngineConfig(vector_bits=11, interp_frac_bits=13, **BOTH),
 }
 

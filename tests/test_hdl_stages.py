@@ -19,11 +19,11 @@ from hdl_testing import comb_eval
 
 CONFIGS = {
     "default": EngineConfig(),
-    "narrow": EngineConfig(n_lights=2, normal_bits=4, vector_bits=4, intensity_frac_bits=4, power_addr_bits=2,
+    "narrow": EngineConfig(n_lights=2, normal_bits=4, vector_bits=4, light_bits=4, intensity_frac_bits=4, power_addr_bits=2,
                            power_data_bits=2, color_bits=4),
-    "wide": EngineConfig(n_lights=8, normal_bits=18, vector_bits=18, intensity_frac_bits=16, power_addr_bits=12,
+    "wide": EngineConfig(n_lights=8, normal_bits=18, vector_bits=18, light_bits=18, intensity_frac_bits=16, power_addr_bits=12,
                          power_data_bits=17, color_bits=12),
-    "odd": EngineConfig(n_lights=3, normal_bits=7, vector_bits=11, intensity_frac_bits=9, power_addr_bits=5,
+    "odd": EngineConfig(n_lights=3, normal_bits=7, vector_bits=11, light_bits=5, intensity_frac_bits=9, power_addr_bits=5,
                         power_data_bits=4, color_bits=6, pipeline_order="texture-blend"),
 }
 
@@ -39,9 +39,9 @@ def signed_codes(rng, bits, count):
     return np.concatenate([corners, rng.integers(lo, hi + 1, count)])
 
 
-def dot_values(cfg, rng, count=600):
-    """Dot products across their range, with the points where the clamps and roundings turn."""
-    F, f = cfg.dot_frac_bits, cfg.intensity_frac_bits
+def dot_values(cfg, rng, count=600, unit="specular"):
+    """The unit's dot products across their range, with the points where the clamps and roundings turn."""
+    F, f = cfg.dot_frac_bits_of(unit), cfg.intensity_frac_bits
     lo, hi = -3 << F, 3 << F
     s = F - f
     one = 1 << F
@@ -81,13 +81,13 @@ def test_raw_dot(cfg):
     got = comb_eval(build, {"n": unsigned(3 * cfg.normal_bits), "v": unsigned(3 * cfg.vector_bits)},
                     {"n": packed_n, "v": packed_v})
     assert np.array_equal(got["dot"], model.raw_dot(normals, vectors))
-    assert max(abs(got["dot"])) < 1 << (cfg.dot_bits - 1)
+    assert max(abs(got["dot"])) < 1 << (cfg.dot_bits_of("specular") - 1)
 
 
 def test_diffuse_intensity(cfg):
-    dots = dot_values(cfg, np.random.default_rng(2))
+    dots = dot_values(cfg, np.random.default_rng(2), unit="diffuse")
     got = comb_eval(lambda x: {"fd": stages.diffuse_intensity(cfg, x["dot"])},
-                    {"dot": signed(cfg.dot_bits)}, {"dot": dots})
+                    {"dot": signed(cfg.dot_bits_of("diffuse"))}, {"dot": dots})
     assert np.array_equal(got["fd"], model.diffuse_intensity(cfg, dots))
     assert got["fd"].max() == cfg.intensity_one
 
@@ -114,7 +114,7 @@ def test_power_address(cfg, generator):
     dots = np.concatenate([dot_values(cfg, rng), log_steps(cfg, rng)])
     # pysim compiles the log scale's multiplexers slowly, once per lane: few lanes.
     got = comb_eval(lambda x: {"addr": stages.power_address(cfg, x["dot"])},
-                    {"dot": signed(cfg.dot_bits)}, {"dot": dots}, lanes=2 if addressing == "log" else 32)
+                    {"dot": signed(cfg.dot_bits_of("specular"))}, {"dot": dots}, lanes=2 if addressing == "log" else 32)
     assert np.array_equal(got["addr"], model.power_address(cfg, dots))
     assert got["addr"].max() == (cfg.power_entries - 1) << cfg.power_weight_frac
     assert got["addr"].min() == 0

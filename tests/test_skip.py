@@ -71,8 +71,8 @@ def test_culling_from_float_cones_with_quantization_slack_is_lossless():
 def test_a_light_with_shininess_zero_is_never_culled_by_direction():
     cfg = EngineConfig(normal_source="direct", n_lights=1)
     fixed, _ = random_stream(cfg, 100, 10, seed=1, shininess=(0.0,))
-    fixed.triangles["light"] = (0, 0, -(cfg.vector_one - 1))  # straight below the surface
-    fixed.triangles["half"] = (0, 0, -(cfg.vector_one - 1))
+    fixed.triangles["light"] = (0, 0, -(cfg.vector_one_of("light") - 1))  # straight below the surface
+    fixed.triangles["half"] = (0, 0, -(cfg.vector_one_of("half") - 1))
     fixed.triangles["enable"] = 1
     culled, report = cull_lights(cfg, fixed.triangles, fixed.power_tables, np.ones(10), np.ones(10))
     assert report["light_slots_disabled"] == 0  # 0**0 = 1 lights every normal

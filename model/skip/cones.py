@@ -119,7 +119,7 @@ def cull_lights(cfg: EngineConfig, triangles, power_tables, cos_theta, norm_max,
     diffuse_zero = ~np.full((len(tri), n), cfg.diffuse_unit)
     if cfg.diffuse_unit:
         no_colour = np.all(tri["diffuse_color"] == 0, axis=-1)
-        light = decode_signed(tri["light"], cfg.vector_bits)
+        light = decode_signed(tri["light"], cfg.light_bits)
         rounds_to_zero = _max_dot(light, cos_theta, norm_max, slack) < half_intensity_lsb(cfg)
         diffuse_zero = no_colour | rounds_to_zero
     specular_zero = ~np.full((len(tri), n), cfg.specular_unit)

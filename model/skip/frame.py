@@ -195,7 +195,7 @@ def _candidates(cfg, triangles, objects, maps) -> np.ndarray:
     for k, cones in maps.items():
         shortest_of[k] = cones.length.min()
     shortest = shortest_of[objects]
-    lit_z = decode_signed(triangles["light"][..., 2], cfg.vector_bits)
+    lit_z = decode_signed(triangles["light"][..., 2], cfg.light_bits)
     threshold = half_intensity_lsb(cfg) * (1 + 1e-6)
     keeps = (np.any(triangles["diffuse_color"] != 0, axis=-1)
              & (lit_z * shortest[:, None] >= threshold))

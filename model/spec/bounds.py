@@ -32,8 +32,10 @@ __all__ = ["StageBounds", "SpecularProfile", "fragment_error_bound", "power_modu
 @dataclass(frozen=True)
 class StageBounds:
     normal: float        # |B_q - B|, vector norm
-    vector: float        # |V_q - V| for L and H
-    dot: float           # |B_q·V_q - B·V|
+    vector: float        # |H_q - H|
+    dot: float           # |B_q·H_q - B·H|
+    light: float         # |L_q - L| (light_bits)
+    light_dot: float     # |B_q·L_q - B·L|
     diffuse: float       # |fd_q - fd|
     specular: float      # |fs_q - fs|, at its worst value (fs near 1)
     diffuse_term: float  # one light's |fd_q (k Ld)_q - fd k Ld|
@@ -367,19 +369,27 @@ def fragment_error_bound(cfg: EngineConfig, shininess: float, lights: int | None
     # Each component rounds by at most half an LSB; ±1.0 are codes, so nothing
     # saturates for a unit vector.
     normal = math.sqrt(3.0) * 0.5 / signed_scale(cfg.normal_bits)
-    vector = math.sqrt(3.0) * 0.5 / signed_scale(cfg.vector_bits)
-    if interpolates(cfg):
-        # Weights off by half an LSB each (the third takes up the other two's
-        # error: 2 LSB in all) move a convex combination of unit vectors by at
-        # most that much; the result then rounds by half an LSB per component.
-        # Conservative for the vector that is not interpolated.
-        vector += 2.0 ** -(cfg.interp_frac_bits - 1) + math.sqrt(3.0) * 0.5 / signed_scale(cfg.vector_bits)
-    # ``dot_value``: the truncated series of 1/((1-a)(1-b)) and its two floors.
-    a, b = 2.0 ** -(cfg.normal_bits - 1), 2.0 ** -(cfg.vector_bits - 1)
-    rescale = (a * a + a * b + b * b) / ((1 - a) * (1 - b)) * (1 + normal) * (1 + vector) + 2.0 ** (1 - cfg.dot_frac_bits)
-    dot = normal + vector + normal * vector + rescale
-    round_f = 2.0 ** -(f + 1) if cfg.dot_frac_bits > f else 0.0
-    diffuse = dot + round_f
+
+    def vector_and_dot(vector_name):
+        # Each component rounds by half an LSB of the vector's own width.
+        bits = cfg.vector_bits_of(vector_name)
+        vector = math.sqrt(3.0) * 0.5 / signed_scale(bits)
+        if interpolates(cfg):
+            # Weights off by half an LSB each (the third takes up the other two's
+            # error: 2 LSB in all) move a convex combination of unit vectors by at
+            # most that much; the result then rounds by half an LSB per component.
+            # Conservative for the vector that is not interpolated.
+            vector += 2.0 ** -(cfg.interp_frac_bits - 1) + math.sqrt(3.0) * 0.5 / signed_scale(bits)
+        # ``dot_value``: the truncated series of 1/((1-a)(1-b)) and its two floors.
+        a, b = 2.0 ** -(cfg.normal_bits - 1), 2.0 ** -(bits - 1)
+        frac = cfg.normal_bits + bits - 2
+        rescale = (a * a + a * b + b * b) / ((1 - a) * (1 - b)) * (1 + normal) * (1 + vector) + 2.0 ** (1 - frac)
+        return vector, normal + vector + normal * vector + rescale
+
+    vector, dot = vector_and_dot("half")
+    light, light_dot = vector_and_dot("light")
+    round_f = 2.0 ** -(f + 1) if cfg.dot_frac_bits_of("diffuse") > f else 0.0
+    diffuse = light_dot + round_f
     profile = specular_profile(cfg, shininess, dot)
     region = profile.bound
     specular = float(region.max())
@@ -417,7 +427,7 @@ def fragment_error_bound(cfg: EngineConfig, shininess: float, lights: int | None
         textured = lit + half_color
         output = textured
     output = min(output, 1.0)  # both colours lie in [0, 1]
-    return StageBounds(normal, vector, dot, diffuse, specular, diffuse_term, specular_term,
+    return StageBounds(normal, vector, dot, light, light_dot, diffuse, specular, diffuse_term, specular_term,
                        diffuse_sum, specular_sum, lit, textured, output, output * cfg.color_max, n)
 
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gbump.model.config import UNITS, EngineConfig
+from gbump.model.config import UNITS, VECTOR_OF_UNIT as VECTOR_OF, EngineConfig
 from gbump.model.spec.fixedpoint import mul_unorm, round_shift
 from gbump.model.spec.records import FloatFragmentStream, FragmentStream, check_stream
 
@@ -112,17 +112,19 @@ def _dot3(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-def dot_value(cfg: EngineConfig, dot):
-    """The raw dot product rescaled to ``dot_frac_bits`` fraction bits of 1.0.
+def dot_value(cfg: EngineConfig, dot, unit: str):
+    """The unit's raw dot product rescaled to ``dot_frac_bits_of(unit)`` fraction bits of 1.0.
 
     Codes carry 1.0 as ``2**(bits-1) - 1``, so the product of two codes is
-    ``B·V · (2**(nb-1) - 1)(2**(vb-1) - 1)``; multiplying by
+    ``B·V · (2**(nb-1) - 1)(2**(vb-1) - 1)``, vb the width of the unit's
+    vector (L: ``light_bits``, H: ``vector_bits``); multiplying by
     ``1 + 2**-(nb-1) + 2**-(vb-1)`` (two shifted adds, arithmetic shifts)
     turns that into ``B·V · 2**(nb+vb-2)`` up to a relative
     ``2**-2(nb-1) + 2**-(nb+vb-2) + 2**-2(vb-1)``, always from below. The
     sign is kept, so the clamps at 0 see the raw product's sign.
     """
-    return dot + (dot >> (cfg.normal_bits - 1)) + (dot >> (cfg.vector_bits - 1))
+    vb = cfg.vector_bits_of(VECTOR_OF[unit])
+    return dot + (dot >> (cfg.normal_bits - 1)) + (dot >> (vb - 1))
 
 
 def diffuse_intensity(cfg: EngineConfig, dot, counted=None, stats=None):
@@ -130,7 +132,8 @@ def diffuse_intensity(cfg: EngineConfig, dot, counted=None, stats=None):
 
     ``counted`` masks the fragments whose clamp events go into ``stats``.
     """
-    fd = round_shift(np.maximum(dot_value(cfg, dot), 0), cfg.dot_frac_bits - cfg.intensity_frac_bits)
+    fd = round_shift(np.maximum(dot_value(cfg, dot, "diffuse"), 0),
+                     cfg.dot_frac_bits_of("diffuse") - cfg.intensity_frac_bits)
     if stats is not None:
         _count(stats, "diffuse_clamp_zero", counted & (dot < 0))
         _count(stats, "diffuse_clamp_one", counted & (fd > cfg.intensity_one))
@@ -147,7 +150,7 @@ def power_address(cfg: EngineConfig, dot, counted=None, stats=None):
     """
     w = cfg.power_weight_frac
     last = (cfg.power_entries - 1) << w
-    x = np.maximum(dot_value(cfg, dot), 0)
+    x = np.maximum(dot_value(cfg, dot, "specular"), 0)
     if cfg.power_addressing == "linear":
         addr = round_shift(x * (cfg.power_entries - 1), cfg.dot_frac_bits - w)
     else:

@@ -42,7 +42,7 @@ def quantize_triangles(cfg: EngineConfig, float_triangles):
     codes = {"enable": ft["enable"]}
     for name in ("light", "half", "light_vertex", "half_vertex"):
         if name in ft.dtype.names:
-            codes[name] = signed_code(ft[name], cfg.vector_bits)
+            codes[name] = signed_code(ft[name], cfg.vector_bits_of(name.removesuffix("_vertex")))
     for name in ("diffuse_color", "specular_color"):
         if name in ft.dtype.names:
             codes[name] = unorm_code(ft[name], cfg.color_max)

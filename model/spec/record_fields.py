@@ -41,7 +41,7 @@ import functools
 from dataclasses import dataclass
 from typing import Callable
 
-from gbump.model.config import EngineConfig
+from gbump.model.config import VECTOR_OF_UNIT, EngineConfig
 
 __all__ = [
     "Field", "Slots", "Record", "Leaf", "RECORDS", "VECTOR_OF",
@@ -49,7 +49,7 @@ __all__ = [
 ]
 
 # Each blending unit and the vector of the bump state it dots with the normal.
-VECTOR_OF = {"diffuse": "light", "specular": "half"}
+VECTOR_OF = VECTOR_OF_UNIT
 
 
 def unit_vectors(cfg: EngineConfig) -> list[str]:
@@ -136,8 +136,9 @@ def _vector(vector, interpolated):
 def _vectors(vector):
     """The slot's vector ``vector``: one per triangle, or one per vertex when interpolated."""
     return (
-        Field(vector, lambda cfg: cfg.vector_bits, True, (3,), "i4", "f8", _vector(vector, False)),
-        Field(f"{vector}_vertex", lambda cfg: cfg.vector_bits, True, (3, 3), "i4", "f8", _vector(vector, True)),
+        Field(vector, lambda cfg: cfg.vector_bits_of(vector), True, (3,), "i4", "f8", _vector(vector, False)),
+        Field(f"{vector}_vertex", lambda cfg: cfg.vector_bits_of(vector), True, (3, 3), "i4", "f8",
+              _vector(vector, True)),
     )
 
 

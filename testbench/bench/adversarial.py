@@ -47,7 +47,7 @@ CONFIGS = {
     "nearest": EngineConfig(power_interp="nearest", normal_bits=10, power_data_bits=9),
     "log": EngineConfig(power_addressing="log"),
     "log-nearest": EngineConfig(power_addressing="log", power_interp="nearest"),
-    "narrow": EngineConfig(normal_bits=8, vector_bits=10, intensity_frac_bits=8, power_addr_bits=6,
+    "narrow": EngineConfig(normal_bits=8, vector_bits=10, light_bits=10, intensity_frac_bits=8, power_addr_bits=6,
                            power_data_bits=8, power_weight_bits=4),
     "classic": EngineConfig(pipeline_order="texture-blend", normal_bits=12, power_addr_bits=9),
 }
@@ -104,10 +104,12 @@ def dot_search(cfg: EngineConfig, size: int, rng) -> dict:
     cos = rng.choice([1.0, 1e-3, 0.5], len(normals)) * (1 - rng.random(len(normals)) * 1e-3)
     vectors = np.vstack([vectors, _tilted(normals, error, cos)])
     normals = np.vstack([normals, normals])
-    dot = raw_dot(signed_code(normals, cfg.normal_bits), signed_code(vectors, cfg.vector_bits))
+    codes = signed_code(normals, cfg.normal_bits)
     exact = np.einsum("ij,ij->i", normals, vectors)
-    fd = diffuse_intensity(cfg, dot) / cfg.intensity_one
-    return {"dot": float(np.abs(dot_value(cfg, dot) / 2.0 ** cfg.dot_frac_bits - exact).max()),
+    # B·H at vector_bits (the bound's dot), B·L at light_bits (the diffuse intensity's).
+    dot = raw_dot(codes, signed_code(vectors, cfg.vector_bits))
+    fd = diffuse_intensity(cfg, raw_dot(codes, signed_code(vectors, cfg.light_bits))) / cfg.intensity_one
+    return {"dot": float(np.abs(dot_value(cfg, dot, "specular") / 2.0 ** cfg.dot_frac_bits - exact).max()),
             "diffuse": float(np.abs(fd - np.clip(exact, 0, 1)).max())}
 
 

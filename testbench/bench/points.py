@@ -19,7 +19,8 @@ from gbump.model.scene.description import Scene
 __all__ = ["BenchPoint", "FULL", "QUICK", "SWEEPS", "FIELDS", "select_points", "point_scene", "fits", "check_fits"]
 
 # The configuration fields the benchmark's tables show.
-FIELDS = ("normal_source", "normal_bits", "vector_bits", "color_bits", "power_addr_bits", "power_data_bits")
+FIELDS = ("normal_source", "normal_bits", "vector_bits", "light_bits", "color_bits", "power_addr_bits",
+          "power_data_bits")
 
 
 @dataclass(frozen=True)
@@ -51,6 +52,8 @@ FULL = (
     _point("vector-10", vector_bits=10),
     _point("vector-12", vector_bits=12),
     _point("vector-16", vector_bits=16),
+    _point("light-8", light_bits=8),
+    _point("light-14", light_bits=14),
     _point("colour-6", color_bits=6),
     _point("colour-10", color_bits=10),
     _point("table-64", power_addr_bits=6),
@@ -59,8 +62,8 @@ FULL = (
     _point("entry-8", power_data_bits=8),
     _point("direct", normal_source="direct"),
     _point("direct-bilinear", "bilinear", normal_source="direct"),
-    _point("lean", normal_bits=8, vector_bits=10, power_addr_bits=6, power_data_bits=7),
-    _point("accurate", "bilinear", normal_source="direct", normal_bits=16, vector_bits=16,
+    _point("lean", normal_bits=8, vector_bits=10, light_bits=10, power_addr_bits=6, power_data_bits=7),
+    _point("accurate", "bilinear", normal_source="direct", normal_bits=16, vector_bits=16, light_bits=16,
            intensity_frac_bits=12, power_addr_bits=10, power_data_bits=12),
 )
 

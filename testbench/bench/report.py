@@ -45,7 +45,7 @@ def summarize(rows) -> list[dict]:
         g = groups[name]
         first = g[0]
         summary = {"point": name, "scenes": len(g)}
-        for key in ("normal_source", "bump_filter", "normal_bits", "vector_bits", "color_bits",
+        for key in ("normal_source", "bump_filter", "normal_bits", "vector_bits", "light_bits", "color_bits",
                     "power_addr_bits", "power_data_bits"):
             summary[key] = first[key]
         for kind in ("float", "ideal"):
@@ -111,13 +111,13 @@ def markdown(meta: dict, summaries, rows, fronts, skip_rows, fast_paths, peer) -
              f"total {meta['seconds']:.0f} s.\n\n",
              "Errors in 8-bit LSBs against `float` (quantization) and `ideal` (the algorithm), pooled over the "
              "scenes; times and cycles per frame, the mean over the scenes, skipping on.\n\n"]
-    head = ["configuration", "normals", "filter", "nb", "vb", "cb", "table", "entry",
+    head = ["configuration", "normals", "filter", "nb", "vb", "lb", "cb", "table", "entry",
             "PSNR float", "max float", "mean float", "PSNR ideal", "mean ideal",
             "model ms", "RTL cycles", f"µs @ {clock:g} MHz", "cosim s", "GE", "bit-exact, in bound"]
     lines = []
     for s in summaries:
         lines.append([s["point"], s["normal_source"], s["bump_filter"], str(s["normal_bits"]),
-                      str(s["vector_bits"]), str(s["color_bits"]), str(1 << s["power_addr_bits"]),
+                      str(s["vector_bits"]), str(s["light_bits"]), str(s["color_bits"]), str(1 << s["power_addr_bits"]),
                       str(s["power_data_bits"]), _num(s["psnr_float"]), _num(s["max_float"]),
                       _num(s["mean_float"], 3), _num(s["psnr_ideal"]), _num(s["mean_ideal"], 3),
                       _num(s["model_ms"], 1), _num(s.get("rtl_cycles", "—"), 0), _num(s.get("frame_us", "—"), 1),

@@ -45,12 +45,15 @@ def storage_bits(cfg: EngineConfig) -> int:
 
 def bound_figures(cfg: EngineConfig) -> dict:
     """The output bound against float in 8-bit LSBs, one light lit and every slot lit, at each
-    :data:`SHININESS`; ``bound_lsb`` is the worst of them."""
+    :data:`SHININESS`; ``bound_lsb`` is the worst of them, ``diffuse_lsb`` one light's diffuse
+    term (which no shininess changes)."""
     row = {}
     for s in SHININESS:
-        row[f"bound_1_s{s}"] = fragment_error_bound(cfg, s, lights=1).output * 255
+        one = fragment_error_bound(cfg, s, lights=1)
+        row[f"bound_1_s{s}"] = one.output * 255
         row[f"bound_n_s{s}"] = fragment_error_bound(cfg, s).output * 255
     row["bound_lsb"] = max(row[f"bound_n_s{s}"] for s in SHININESS)
+    row["diffuse_lsb"] = one.diffuse_term * 255
     return row
 
 

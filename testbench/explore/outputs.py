@@ -79,9 +79,9 @@ def _plot(path, rows, y, label) -> None:
 
 
 _COLUMNS = ("name", "ge", "ff", "ram_bits", "storage_bits_per_texel", "light_slots", "bound_1_s32", "bound_n_s32",
-            "bound_lsb", "covered_psnr_float", "covered_mean_float", "covered_max_float", "covered_psnr_ideal",
+            "bound_lsb", "diffuse_lsb", "covered_psnr_float", "covered_mean_float", "covered_max_float", "covered_psnr_ideal",
             "covered_mean_ideal", "covered_max_ideal", "covered_pixels",
-            "cycles_per_fragment", "normal_source", "normal_bits", "vector_bits", "color_bits", "digest")
+            "cycles_per_fragment", "normal_source", "normal_bits", "vector_bits", "light_bits", "color_bits", "digest")
 
 
 def _cell(value):

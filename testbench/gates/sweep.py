@@ -80,7 +80,7 @@ PAPER_SWEEP = SweepSpec(
 # around a narrow one-light engine.
 ACCURACY_SWEEP = SweepSpec(
     name="accuracy", mode="each",
-    base={"n_lights": 1, "normal_bits": 8, "vector_bits": 8, "color_bits": 8, "intensity_frac_bits": 8,
+    base={"n_lights": 1, "normal_bits": 8, "vector_bits": 8, "light_bits": 8, "color_bits": 8, "intensity_frac_bits": 8,
           "power_data_bits": 8, "power_addr_bits": 6},
     values={
         "n_lights": [1, 4],

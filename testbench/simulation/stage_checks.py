@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gbump.hdl import stages
-from gbump.model.config import EngineConfig
+from gbump.model.config import UNITS, VECTOR_OF_UNIT as VECTOR_OF, EngineConfig
 from gbump.model.spec import fixedpoint
 from gbump.model.spec import fragment as model
 
@@ -42,7 +42,7 @@ CORNERS = 2_000_000
 # A configuration reduced until most stages have 24 input bits or fewer, with every unit:
 # the dot product of two 4-bit vectors has 24, the power generator 8 entries of 6 bits
 # (4 octaves of log addressing), 4 weight bits; 4-bit colours.
-REDUCED = EngineConfig(n_lights=2, normal_source="direct", normal_bits=4, vector_bits=4, intensity_frac_bits=6,
+REDUCED = EngineConfig(n_lights=2, normal_source="direct", normal_bits=4, vector_bits=4, light_bits=4, intensity_frac_bits=6,
                        power_addr_bits=3, power_data_bits=6, power_weight_bits=4, color_bits=4,
                        interp_frac_bits=8)
 
@@ -112,19 +112,25 @@ def _vector(prefix, bits, n=3):
 
 def stage_checks(cfg: EngineConfig) -> list[StageCheck]:
     """The stage functions of ``cfg``'s blending unit, the power generator in its four forms."""
-    nb, vb, db = cfg.normal_bits, cfg.vector_bits, cfg.dot_bits
+    nb = cfg.normal_bits
     d, f, cb = cfg.power_data_bits, cfg.intensity_frac_bits, cfg.color_bits
-    dot = (Input("dot", db, True),)
-    n_in, v_in = _vector("n", nb), _vector("v", vb)
-    checks = [
-        StageCheck("raw_dot", n_in + v_in,
-                   lambda x: {"dot": stages.raw_dot([x["n0"], x["n1"], x["n2"]], [x["v0"], x["v1"], x["v2"]])},
-                   lambda c: {"dot": model.raw_dot(_stack(c, "n"), _stack(c, "v"))}),
-        StageCheck("dot_value", dot, lambda x: {"P": stages.dot_value(cfg, x["dot"])},
-                   lambda c: {"P": model.dot_value(cfg, c["dot"])}),
-        StageCheck("diffuse_intensity", dot, lambda x: {"fd": stages.diffuse_intensity(cfg, x["dot"])},
-                   lambda c: {"fd": model.diffuse_intensity(cfg, c["dot"])}),
-    ]
+    dots = {unit: (Input("dot", cfg.dot_bits_of(unit), True),) for unit in UNITS}
+    dot = dots["specular"]
+    n_in = _vector("n", nb)
+    checks = []
+    for unit in UNITS:
+        # B·L at light_bits, B·H at vector_bits: the same functions at each unit's widths.
+        v_in = _vector("v", cfg.vector_bits_of(VECTOR_OF[unit]))
+        checks += [
+            StageCheck("raw_dot", n_in + v_in,
+                       lambda x: {"dot": stages.raw_dot([x["n0"], x["n1"], x["n2"]], [x["v0"], x["v1"], x["v2"]])},
+                       lambda c: {"dot": model.raw_dot(_stack(c, "n"), _stack(c, "v"))}, label=unit),
+            StageCheck("dot_value", dots[unit], lambda x, u=unit: {"P": stages.dot_value(cfg, x["dot"], u)},
+                       lambda c, u=unit: {"P": model.dot_value(cfg, c["dot"], u)}, label=unit),
+        ]
+    checks.append(StageCheck("diffuse_intensity", dots["diffuse"],
+                             lambda x: {"fd": stages.diffuse_intensity(cfg, x["dot"])},
+                             lambda c: {"fd": model.diffuse_intensity(cfg, c["dot"])}))
     for addressing in ("linear", "log"):
         g = cfg.replace(power_addressing=addressing)
         checks.append(StageCheck("power_address", dot, lambda x, g=g: {"addr": stages.power_address(g, x["dot"])},
@@ -165,16 +171,18 @@ def stage_checks(cfg: EngineConfig) -> list[StageCheck]:
                                                         x["t"], x["acc_s"])},
             lambda c, o=o: {"out": model.combine_fixed(o, c["g"], c["t"], c["acc_d"], c["acc_s"])}, label=order))
     one = 1 << cfg.interp_frac_bits
-    corners = tuple(Input(f"v{j}{c}", vb, True) for j in range(3) for c in range(3))
     weights = tuple(Input(f"w{j}", cfg.interp_frac_bits + 1, lo=0, hi=one) for j in range(3))
-    checks.append(StageCheck(
-        "interpolate_vector", corners + weights,
-        lambda x: _components(cfg, stages.interpolate_vector(
-            cfg, [[x[f"v{j}{c}"] for c in range(3)] for j in range(3)], [x["w0"], x["w1"], x["w2"]])),
-        lambda c: dict(zip(("x", "y", "z"), model.interpolate_vector(
-            cfg, np.stack([np.stack([c[f"v{j}{k}"] for k in range(3)]) for j in range(3)]),
-            np.stack([c["w0"], c["w1"], c["w2"]])))),
-        constrain=lambda c: _convex(c, one)))
+    for vector in ("light", "half"):
+        vb = cfg.vector_bits_of(vector)
+        corners = tuple(Input(f"v{j}{c}", vb, True) for j in range(3) for c in range(3))
+        checks.append(StageCheck(
+            "interpolate_vector", corners + weights,
+            lambda x, vb=vb: _components(vb, stages.interpolate_vector(
+                cfg, [[x[f"v{j}{c}"] for c in range(3)] for j in range(3)], [x["w0"], x["w1"], x["w2"]])),
+            lambda c: dict(zip(("x", "y", "z"), model.interpolate_vector(
+                cfg, np.stack([np.stack([c[f"v{j}{k}"] for k in range(3)]) for j in range(3)]),
+                np.stack([c["w0"], c["w1"], c["w2"]])))),
+            constrain=lambda c: _convex(c, one), label=vector))
     return checks
 
 
@@ -188,8 +196,7 @@ def _read(cfg, entry, following, weight):
     return model.specular_intensity(cfg, tables, np.arange(len(entry)), np.asarray(weight, dtype=np.int64))
 
 
-def _components(cfg, packed):
-    vb = cfg.vector_bits
+def _components(vb, packed):
     return {axis: packed[c * vb:(c + 1) * vb].as_signed() for c, axis in enumerate("xyz")}
 
 

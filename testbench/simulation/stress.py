@@ -33,10 +33,9 @@ def stress_stream(cfg: EngineConfig, fragments: int = 2000, triangles: int = 40,
     tri["enable"][:patterns] = rng.permutation(1 << cfg.n_lights)[:patterns]
     # A quarter of the triangles get vectors of length sqrt(3) at the largest code.
     long_vectors = rng.random(len(tri)) < 0.25
-    top = cfg.vector_one - 1
     for name in ("light", "half"):
         if name in tri.dtype.names:
-            tri[name][long_vectors] = top
+            tri[name][long_vectors] = cfg.vector_one_of(name) - 1
     normal_top = cfg.normal_one - 1
     if cfg.normal_source == "direct":
         corner = rng.random(len(frag)) < 0.1

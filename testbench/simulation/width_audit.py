@@ -50,7 +50,7 @@ _LIMITS = {
     "texel": lambda cfg: _unsigned(cfg.color_bits),
     "power table entry": lambda cfg: _unsigned(cfg.power_data_bits),
     "power address": lambda cfg: _unsigned(cfg.power_addr_bits + cfg.power_weight_frac),
-    **{f"P ({unit})": lambda cfg: _signed(cfg.dot_bits) for unit in ("diffuse", "specular")},
+    **{f"P ({unit})": lambda cfg, unit=unit: _signed(cfg.dot_bits_of(unit)) for unit in ("diffuse", "specular")},
     **{name: lambda cfg: _unsigned(cfg.intensity_bits) for name in ("fd", "fs")},
     **{f"term ({unit})": lambda cfg: _unsigned(cfg.term_bits) for unit in ("diffuse", "specular")},
     **{name: lambda cfg: _unsigned(cfg.accum_bits) for name in ("acc_d", "acc_s")},
