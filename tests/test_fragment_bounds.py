@@ -217,3 +217,10 @@ def test_a_highlight_peak_reads_the_last_entry_and_diffuse_reaches_one(cfg):
     floats.fragments["texel"] = 0.0
     fixed = quantize_stream(floats)
     assert np.all(fragment_stage_fixed(fixed) == cfg.color_max)
+
+
+def test_the_specular_profile_needs_only_the_specular_widths():
+    # 4-bit normals and 18-bit H allow 14 intensity bits for B·H; the default 11-bit L would not
+    # (4 + 11 - 2 = 13), but L has its own width here, and the profile reads H's alone.
+    cfg = EngineConfig(normal_bits=4, vector_bits=18, light_bits=12, intensity_frac_bits=14, power_data_bits=12)
+    assert 0 < fragment_error_bound(cfg, 32.0).output_lsb <= cfg.color_max

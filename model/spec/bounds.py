@@ -128,7 +128,10 @@ def specular_profile(cfg: EngineConfig, shininess: float, dot_error: float) -> S
 
 @functools.lru_cache(maxsize=16)
 def _profile(fields, shininess, dot_error) -> SpecularProfile:
-    profile = _specular_profile(EngineConfig(**dict(zip(_PROFILE_FIELDS, fields))), shininess, dot_error)
+    # The specular unit's widths alone: an engine without the diffuse unit, so that L's width,
+    # which the profile does not read, cannot make the configuration contradict itself.
+    cfg = EngineConfig(**dict(zip(_PROFILE_FIELDS, fields)), diffuse_unit=False, specular_unit=True)
+    profile = _specular_profile(cfg, shininess, dot_error)
     for array in (*profile[:-1], *profile.fixed):
         array.setflags(write=False)
     return profile
