@@ -109,3 +109,19 @@ def test_presets_on_every_config_verb(tmp_path, capsys):
         main(["render", "torus-spheres", "--preset", "no-such", "-o", str(tmp_path / "x.png")])
     with pytest.raises(ConfigError, match="unknown preset 'fast'; known presets: paper-lean, default"):
         preset_config("fast")
+
+
+def test_an_engine_without_a_unit_has_a_valid_reference_with_both():
+    from gbump.model.config import EngineConfig
+    from gbump.testbench.explore.evaluate import with_both_units
+
+    # Specular only, with 4-bit normals and 18-bit H beside 14 intensity bits: an 11-bit L
+    # could not have them (4 + 11 - 2 < 14); diffuse only, the other way round.
+    specular = EngineConfig(diffuse_unit=False, normal_bits=4, vector_bits=18, intensity_frac_bits=14,
+                            power_data_bits=12)
+    diffuse = EngineConfig(specular_unit=False, normal_bits=4, light_bits=18, vector_bits=4,
+                           intensity_frac_bits=14, power_data_bits=12)
+    for cfg in (specular, diffuse):
+        full = with_both_units(cfg)
+        assert full.units == ("diffuse", "specular")
+        assert full.normal_bits == cfg.normal_bits and full.intensity_frac_bits == cfg.intensity_frac_bits

@@ -83,6 +83,20 @@ def compare_columns(mode: str, frames) -> dict:
     return columns
 
 
+def with_both_units(cfg: EngineConfig) -> EngineConfig:
+    """``cfg`` with both blending units: the reference an engine without one is measured against.
+
+    Its float and ideal renderings read no width of the absent unit, which is only made valid
+    here: its vector wide enough for the intensities.
+    """
+    changes = {"diffuse_unit": True, "specular_unit": True}
+    least = cfg.intensity_frac_bits + 2 - cfg.normal_bits
+    for unit, field in (("diffuse", "light_bits"), ("specular", "vector_bits")):
+        if unit not in cfg.units:
+            changes[field] = max(getattr(cfg, field), least)
+    return cfg.replace(**changes)
+
+
 def evaluate_point(job) -> dict:
     """``job`` = (configuration fields, scene names, (w, h)): the point's figures as one flat dict."""
     from gbump.testbench.gates.estimate import gate_report
@@ -95,7 +109,7 @@ def evaluate_point(job) -> dict:
     compared = {"float": [], "ideal": []}
     cycles = fragments = 0
     # An engine without a unit is measured against the scene as asked for, with both.
-    full = cfg.replace(diffuse_unit=True, specular_unit=True)
+    full = with_both_units(cfg)
     for name in scenes:
         scene = load_scene(name)
         frame = build_frame(prepare_scene(scene, cfg), size=size)
