@@ -10,8 +10,8 @@ from amaranth.lib.wiring import In, Out
 
 from gbump.hdl import stages
 from gbump.hdl.layouts import color_layout, op_layout, rgb_layout, vector_layout
-from gbump.model.config import require_config
-from gbump.model.spec.record_fields import VECTOR_OF, interpolated_vectors
+from gbump.model.config import VECTOR_OF, require_config
+from gbump.model.spec.record_fields import interpolated_vectors
 
 __all__ = ["BlendingUnit", "blend_latency"]
 

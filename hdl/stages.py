@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from amaranth.hdl import Cat, Const, Mux, Value
 
-from gbump.model.config import VECTOR_OF_UNIT, EngineConfig
+from gbump.model.config import VECTOR_OF, EngineConfig
 
 __all__ = [
     "round_shift", "mul_unorm", "at_most", "positive_part", "raw_dot", "dot_value", "diffuse_intensity",
@@ -73,13 +73,13 @@ def raw_dot(normal, vector) -> Value:
 
 
 def dot_value(cfg: EngineConfig, dot, unit: str) -> Value:
-    """The raw dot product rescaled to 1.0 = 2**dot_frac_bits: two shifted adders.
+    """The unit's raw dot product rescaled to 1.0 = 2**dot_frac_bits_of(unit): two shifted adders.
 
     Codes carry 1.0 as ``2**(bits-1) - 1``; ``1 + 2**-(nb-1) + 2**-(vb-1)``
     undoes that scale (``gbump.model.spec.fragment.dot_value``). The shifts are
     arithmetic, so the sign of the raw product is kept.
     """
-    vb = cfg.vector_bits_of(VECTOR_OF_UNIT[unit])
+    vb = cfg.vector_bits_of(VECTOR_OF[unit])
     return dot + dot.shift_right(cfg.normal_bits - 1) + dot.shift_right(vb - 1)
 
 

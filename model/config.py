@@ -16,8 +16,8 @@ from pathlib import Path
 from gbump.model.errors import ConfigError
 from gbump.model.files import input_file, write_text
 
-__all__ = ["EngineConfig", "UNITS", "REMOVED_FIELDS", "require_config", "NORMAL_SOURCES", "PIPELINE_ORDERS", "VECTOR_MODES", "POWER_INTERPS",
-           "POWER_ADDRESSINGS"]
+__all__ = ["EngineConfig", "UNITS", "VECTOR_OF", "REMOVED_FIELDS", "require_config", "NORMAL_SOURCES", "PIPELINE_ORDERS",
+           "VECTOR_MODES", "POWER_INTERPS", "POWER_ADDRESSINGS"]
 
 NORMAL_SOURCES = ("palette", "direct")
 PIPELINE_ORDERS = ("diffuse-texture-specular", "texture-blend")
@@ -48,7 +48,7 @@ REMOVED_FIELDS = {
 # The two blending units of section 4, in pipeline order; ``<unit>_unit`` says which an engine has.
 UNITS = ("diffuse", "specular")
 # The vector each unit dots with the normal, and the field that gives each vector's width.
-VECTOR_OF_UNIT = {"diffuse": "light", "specular": "half"}
+VECTOR_OF = {"diffuse": "light", "specular": "half"}
 _WIDTH_FIELDS = {"light": "light_bits", "half": "vector_bits"}
 
 _DEFAULTS = {
@@ -127,7 +127,7 @@ class EngineConfig:
     def _check_relations(self):
         for unit in self.units:
             if self.intensity_frac_bits > self.dot_frac_bits_of(unit):
-                vector = _WIDTH_FIELDS[VECTOR_OF_UNIT[unit]]
+                vector = _WIDTH_FIELDS[VECTOR_OF[unit]]
                 raise ConfigError(
                     f"EngineConfig.intensity_frac_bits must be at most normal_bits + {vector} - 2 "
                     f"= {self.dot_frac_bits_of(unit)}, not {self.intensity_frac_bits}")
@@ -163,11 +163,11 @@ class EngineConfig:
 
     def dot_frac_bits_of(self, unit: str) -> int:
         """Fraction bits of the unit's raw dot product, B·L (diffuse) or B·H (specular)."""
-        return self.normal_bits + self.vector_bits_of(VECTOR_OF_UNIT[unit]) - 2
+        return self.normal_bits + self.vector_bits_of(VECTOR_OF[unit]) - 2
 
     def dot_bits_of(self, unit: str) -> int:
         """Signed width that holds any raw dot product of the unit's three component products."""
-        return self.normal_bits + self.vector_bits_of(VECTOR_OF_UNIT[unit]) + 1
+        return self.normal_bits + self.vector_bits_of(VECTOR_OF[unit]) + 1
 
     @property
     def dot_frac_bits(self) -> int:

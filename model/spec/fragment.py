@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gbump.model.config import UNITS, VECTOR_OF_UNIT as VECTOR_OF, EngineConfig
+from gbump.model.config import UNITS, VECTOR_OF, EngineConfig
 from gbump.model.spec.fixedpoint import mul_unorm, round_shift
 from gbump.model.spec.records import FloatFragmentStream, FragmentStream, check_stream
 

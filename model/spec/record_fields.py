@@ -41,15 +41,12 @@ import functools
 from dataclasses import dataclass
 from typing import Callable
 
-from gbump.model.config import VECTOR_OF_UNIT, EngineConfig
+from gbump.model.config import VECTOR_OF, EngineConfig
 
 __all__ = [
-    "Field", "Slots", "Record", "Leaf", "RECORDS", "VECTOR_OF",
+    "Field", "Slots", "Record", "Leaf", "RECORDS",
     "unit_vectors", "interpolated_vectors", "interpolates", "record", "present", "fields_of", "field_axes", "leaves", "record_width",
 ]
-
-# Each blending unit and the vector of the bump state it dots with the normal.
-VECTOR_OF = VECTOR_OF_UNIT
 
 
 def unit_vectors(cfg: EngineConfig) -> list[str]:

@@ -68,9 +68,6 @@ class DrivePlan:
 
     Attributes
     ----------
-    first : bool ndarray (N,)
-        The fragment is its triangle's first: the driver offers the triangle's
-        ``state`` record from this fragment's offer on.
     end : bool ndarray (N,)
         The fragment is its triangle's last (its ``end`` bit): the RTL takes
         the ``state`` record with its last light cycle.
@@ -85,12 +82,17 @@ class DrivePlan:
         Palette loaded by load ``l``, or -1.
     """
 
-    first: np.ndarray
     end: np.ndarray
     state_rows: np.ndarray
     load_at: np.ndarray
     load_power: np.ndarray
     load_palette: np.ndarray
+
+    @property
+    def first(self) -> np.ndarray:
+        """(N,) the fragment is its triangle's first, the one after an ``end``: the driver offers
+        the triangle's ``state`` record from this fragment's offer on."""
+        return _first_of(self.end)
 
     @property
     def power_reloads(self) -> int:
@@ -107,17 +109,22 @@ def plan_stream(stream: FragmentStream) -> DrivePlan:
     check_stream(stream)
     cfg = stream.cfg
     t = stream.fragments["triangle"].astype(np.int64)
-    first = np.ones(len(t), dtype=bool)
-    first[1:] = t[1:] != t[:-1]
     end = np.ones(len(t), dtype=bool)
-    end[:-1] = first[1:]
-    starts = np.flatnonzero(first)
+    end[:-1] = t[1:] != t[:-1]
+    starts = np.flatnonzero(_first_of(end))
     rows = t[starts]
     no_load = np.full(len(rows), -1, dtype=np.int64)
     power = _changes(stream.triangles["power_table"][rows]) if cfg.specular_unit else no_load
     palette = _changes(stream.triangles["palette"][rows]) if cfg.normal_source == "palette" else no_load
     loads = (power >= 0) | (palette >= 0)
-    return DrivePlan(first, end, rows, starts[loads], power[loads], palette[loads])
+    return DrivePlan(end, rows, starts[loads], power[loads], palette[loads])
+
+
+def _first_of(end):
+    """The fragments after an ``end`` (and the stream's first): each triangle's first."""
+    first = np.ones(len(end), dtype=bool)
+    first[1:] = end[:-1]
+    return first
 
 
 def _changes(selection):

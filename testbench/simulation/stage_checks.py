@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gbump.hdl import stages
-from gbump.model.config import UNITS, VECTOR_OF_UNIT as VECTOR_OF, EngineConfig
+from gbump.model.config import UNITS, VECTOR_OF, EngineConfig
 from gbump.model.spec import fixedpoint
 from gbump.model.spec import fragment as model
 
