@@ -1,4 +1,5 @@
-"""A fresh, non-editable install carries its data files (scenes, the teapot, the engines' descriptions) and finds them."""
+"""A fresh, non-editable install carries its data files (scenes, the teapot, the engines' descriptions, the
+compiled stage's source) and finds them."""
 
 import os
 import shutil
@@ -27,6 +28,8 @@ for figure in FIGURES:
     for panel in figure.panels:
         _scene(panel.scene)
 from gbump.model.engines import ENGINES
+from gbump.model.spec.compiled_stage import SOURCE
+assert SOURCE.is_file(), SOURCE
 patches, vertices = teapot_control_points()
 print(" ".join(BUILTIN_SCENES), patches.shape[0], vertices.shape[0], len(ENGINES))
 """

@@ -223,3 +223,17 @@ def test_batches_do_not_change_the_stream(monkeypatch):
     split = render_scene(scene, cfg, "fixed", (64, 48))
     assert np.array_equal(whole.stream.fragments, split.stream.fragments)
     assert np.array_equal(whole.image, split.image)
+
+
+def test_the_plane_sides_are_those_of_the_planes_dot_products():
+    from gbump.model.pipeline.clipping import _PLANES, _plane_sides
+    rng = np.random.default_rng(7)
+    # Small integers put many corners exactly on a plane; the floats anywhere near them.
+    corners = np.concatenate([rng.integers(-3, 4, (4000, 3, 4)).astype(np.float64),
+                              rng.normal(0, 2, (4000, 3, 4)) * rng.choice([1e-300, 1.0, 1e300], (4000, 1, 1))])
+    below = np.einsum("tkc,pc->tkp", corners, _PLANES) < 0
+    outside = np.any(np.all(below, axis=1), axis=1)
+    crossing = ~outside & np.any(below, axis=(1, 2))
+    got = _plane_sides(corners)
+    assert np.array_equal(got[0], outside) and np.array_equal(got[1], crossing)
+    assert outside.any() and crossing.any() and (~outside & ~crossing).any()

@@ -91,3 +91,28 @@ def test_shading_parts_of_a_few_spans(monkeypatch, pixels):
     split = render_visible(prepared, SIZE, True)
     assert np.array_equal(split.image, whole.image) and np.array_equal(split.colors, whole.colors)
     assert split.stats["skip"] == whole.stats["skip"] and split.stats["shaded"] == whole.stats["shaded"]
+
+
+@pytest.mark.parametrize("jobs", [1, 3])
+def test_row_bands_on_any_number_of_threads(jobs):
+    # One band per thread: the same image, colours in stream order, counts and skip report.
+    from gbump.model.pipeline import workers
+    prepared = prepare_scene(load_scene("teapot-mexican-hat"), EngineConfig())
+    whole = render_visible(prepared, SIZE, True)
+    try:
+        workers.set_jobs(jobs)
+        banded = render_visible(prepared, SIZE, True)
+    finally:
+        workers.set_jobs(None)
+    assert np.array_equal(banded.image, whole.image) and np.array_equal(banded.colors, whole.colors)
+    assert all(np.array_equal(a, b) for a, b in zip(banded.xy, whole.xy))
+    assert banded.stats == whole.stats
+
+
+def test_row_bands_share_the_candidate_pixels():
+    frame = build_frame(prepare_scene(load_scene("torus-spheres"), EngineConfig()), size=(64, 48))
+    for count in (1, 2, 5, 100):
+        bands = raster.row_bands(frame.setup, 48, count)
+        assert bands[0][0] == 0 and bands[-1][1] == 48
+        assert all(a < b for a, b in bands) and all(b == c for (_, b), (c, _) in zip(bands, bands[1:]))
+        assert len(bands) <= min(count, 48)

@@ -34,9 +34,7 @@ def clip_triangles(corners):
     of the triangles that lie wholly outside one plane (dropped) and of those
     that were cut (the others keep identity weights).
     """
-    below = (corners @ _PLANES.T) < 0                        # (T, 3 corners, planes)
-    outside = np.any(np.all(below, axis=1), axis=1)
-    crossing = ~outside & np.any(below, axis=(1, 2))
+    outside, crossing = _plane_sides(corners)
     whole = ~outside & ~crossing
     src = np.flatnonzero(crossing)
     weights = np.broadcast_to(np.eye(3), (len(src), 3, 3)).copy()
@@ -52,6 +50,24 @@ def clip_triangles(corners):
     weights = np.concatenate([np.broadcast_to(np.eye(3), (int(whole.sum()), 3, 3)), weights])
     order = np.argsort(src, kind="stable")
     return src[order], weights[order], outside, crossing
+
+
+def _plane_sides(corners):
+    """(T,) whether a triangle lies wholly below one plane, and whether any corner lies below any.
+
+    Each plane's distance has two non-zero terms (the guard band's ``GUARD·w``
+    is exact, a power of two), so the sum is one rounding whatever the order
+    of the terms: the same number as the plane's dot product with the corner.
+    """
+    x, y, z, w = (corners[..., i] for i in range(4))
+    guard = GUARD * w
+    outside = np.zeros(len(corners), bool)
+    touched = np.zeros(len(corners), bool)
+    for distance in (z + w, w - z, x + guard, guard - x, y + guard, guard - y):
+        below = distance < 0                              # (T, 3 corners)
+        outside |= below.all(axis=1)
+        touched |= below.any(axis=1)
+    return outside, ~outside & touched
 
 
 def _lerp(weights, dist, rows, a, b):

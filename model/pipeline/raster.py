@@ -20,6 +20,7 @@ buffer is simply the last write per pixel.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,7 +29,7 @@ from gbump.model.pipeline.clipping import clip_triangles
 from gbump.model.config import EngineConfig
 
 __all__ = ["Setup", "Spans", "Fragments", "setup_triangles", "depth_buffer", "raster_batches", "rasterize",
-           "coverage", "span_bounds", "window_coords"]
+           "row_bands", "coverage", "span_bounds", "window_coords"]
 
 _BATCH_AREA = 1 << 21  # candidate pixels per rasterization pass
 
@@ -169,6 +170,21 @@ def _ceil_div(n, d):
     return -((-n) // d)
 
 
+def row_bands(setup: Setup, height: int, count: int) -> list[tuple[int, int]]:
+    """``count`` bands (first, stop) of the frame's rows holding about equal shares of the
+    pieces' candidate pixels (bounding-box rows × columns), top to bottom."""
+    if count <= 1 or height <= 1 or not len(setup.px0):
+        return [(0, height)]
+    cols = np.maximum(setup.px1 - setup.px0 + 1, 0)
+    top, bottom = np.clip(setup.py0, 0, height), np.clip(setup.py1 + 1, 0, height)
+    # Each piece adds its width to every row of its box: a difference array, summed.
+    per_row = np.cumsum(np.bincount(top, cols, height + 1) - np.bincount(bottom, cols, height + 1))[:height]
+    total = np.cumsum(per_row)
+    cuts = np.searchsorted(total, total[-1] * np.arange(1, count) / count) + 1
+    edges = sorted(set([0, *np.clip(cuts, 1, height - 1).tolist(), height]))
+    return list(zip(edges[:-1], edges[1:]))
+
+
 def depth_buffer(cfg: EngineConfig, size) -> np.ndarray:
     """The frame's depth buffer, every entry beyond the far plane (``2**depth_bits``).
 
@@ -179,7 +195,7 @@ def depth_buffer(cfg: EngineConfig, size) -> np.ndarray:
     return np.full(width * height, 1 << cfg.depth_bits, dtype=dtype)
 
 
-def raster_batches(cfg: EngineConfig, setup: Setup, size, zbuf, progress=None):
+def raster_batches(cfg: EngineConfig, setup: Setup, size, zbuf, progress=None, rows=None):
     """Spans and the fragments that pass the early depth test, batch by batch, in stream order.
 
     Each batch holds about ``_BATCH_AREA`` candidate pixels: consecutive pieces,
@@ -187,8 +203,18 @@ def raster_batches(cfg: EngineConfig, setup: Setup, size, zbuf, progress=None):
     (:func:`depth_buffer`) is tested and updated in place; a batch's spans index
     ``setup``'s pieces, its fragments' ``row`` its own spans. ``progress``, if
     given, is called as ``progress(done, total)`` (in pieces) after each batch.
+
+    ``rows`` = (first, stop) rasterizes only the pixel rows first … stop − 1: the
+    early test at a pixel depends on that pixel's fragments alone, so the
+    bands of a frame can be rasterized apart (on several threads, writing
+    disjoint parts of ``zbuf``) and give the frame's fragments, band by band.
     """
     width = size[0]
+    if rows is not None:
+        # Only the bounding boxes' rows are cut: spans, depths and every other
+        # per-piece value stay those of the whole piece.
+        setup = dataclasses.replace(setup, py0=np.maximum(setup.py0, rows[0]),
+                                    py1=np.minimum(setup.py1, rows[1] - 1))
     for piece, py, done in _batch_rows(setup, _BATCH_AREA):
         spans, frags = _raster_rows(cfg, setup, piece, py)
         yield spans, _early_depth(frags, zbuf, width)

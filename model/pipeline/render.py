@@ -196,9 +196,23 @@ def scan_frame(prepared: PreparedScene, size) -> Scan:
     setup = setup_triangles(cfg, clip, geo.triangles[candidates], cull, size, stats)
     setup.source = candidates[setup.source]
     corners = geo.triangles[setup.source]
-    corner_uv = np.einsum("ski,sic->skc", setup.weights, geo.uvs[corners])
-    corner_colors = np.einsum("ski,sic->skc", setup.weights, colors[corners])
+    corner_uv = _piece_corners(setup, geo.uvs[corners])
+    corner_colors = _piece_corners(setup, colors[corners])
     return Scan(prepared, view, tuple(size), setup, corner_colors, corner_uv, stats)
+
+
+def _piece_corners(setup: Setup, values):
+    """Each piece corner's value (S, 3, C) from its source corners' ``values`` (S, 3, C).
+
+    A piece no plane cut has the identity weights, whose sum of products
+    1·v + 0·a + 0·b is v itself (up to the sign of a zero, which no later step
+    can tell): only the clipped pieces are weighed.
+    """
+    out = values.copy()
+    cut = np.flatnonzero(setup.clipped)
+    if len(cut):
+        out[cut] = np.einsum("ski,sic->skc", setup.weights[cut], values[cut])
+    return out
 
 
 def frame_part(scan: Scan, spans: Spans, frags: Fragments, stats=None, timings=None) -> Frame:

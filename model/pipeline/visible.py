@@ -5,10 +5,16 @@ stream of ``render.py``); the frame buffer keeps the last of them at each
 pixel. :func:`render_visible` rasterizes the triangles batch by batch against
 the whole frame's depth buffer, remembering only each pixel's last writer
 (its piece), then builds the stream's records for those fragments alone and
-shades them, part by part (on the pool's threads). Every record is made from the
+shades them, part by part. Every record is made from the
 fragment's own piece, pixel and span, and the triangle records for the
 stream's triangles as a whole, so each shaded fragment's colour, and the
 image, are those of the full stream bit for bit (``tests/test_visible.py``).
+
+Both passes use the pool's threads (``workers.py``): the rasterizer one band
+of rows per thread (a pixel's early test sees that pixel's fragments alone),
+the shading one part per task, whose fragment records are made while this
+thread makes the triangle records. With ``skip`` the stage is the compiled
+one (``model/spec/compiled_stage.py``).
 
 Peak memory is the depth buffer, the last-writer buffer and the image (4 + 4
 + 6 bytes a pixel), one part's working set on each thread, and each span's
@@ -19,18 +25,20 @@ piece, so nothing is kept per fragment between the two passes.
 
 from __future__ import annotations
 
+import threading
 import time
+from concurrent.futures import Future
 
 import numpy as np
 
 from gbump.model.pipeline import workers
 from gbump.model.pipeline.color_dda import dda_max_steps, dda_setup
-from gbump.model.pipeline.raster import Fragments, Spans, depth_buffer, raster_batches
+from gbump.model.pipeline.raster import Fragments, Spans, depth_buffer, raster_batches, row_bands
 from gbump.model.pipeline.render import (RenderResult, add_time, build_frame, frame_part, render_frame, scan_frame,
                                          sum_stage_stats)
 from gbump.model.pipeline.stream import fixed_fragments, fixed_triangles, float_triangles, fragment_parts
 from gbump.model.skip.frame import cull_frame_lights, frame_skip_report
-from gbump.model.spec.fast_stage import fragment_stage_fast
+from gbump.model.spec.compiled_stage import fragment_stage_compiled
 from gbump.model.spec.fixedpoint import unorm_code
 from gbump.model.spec.fragment import fragment_stage_fixed
 from gbump.model.spec.records import FragmentStream, fragment_dtype
@@ -70,31 +78,44 @@ def render_visible(prepared, size, skip: bool = False, progress=None, keep: bool
         "dda_max_steps": steps,
     })
     start = add_time(timings, "raster", start)
-    tri, tables, palette = fixed_triangles(prepared, float_triangles(prepared, scan.view, used), used)
-    reference = FragmentStream(cfg, tri, np.zeros(0, fragment_dtype(cfg)), tables, palette)
-    stream, cull = cull_frame_lights(scan, reference, used) if skip else (reference, None)
     dda = dda_setup(cfg, scan.setup, scan.corner_colors)
-    start = add_time(timings, "stream", start)
     background = unorm_code(prepared.scene.background, cfg.color_max).astype(np.uint16)
     width, height = size
     image = np.empty((width * height, 3), np.uint16)
     image[:] = background
-    stage = fragment_stage_fast if skip else fragment_stage_fixed
+    stage = fragment_stage_compiled if skip else fragment_stage_fixed
+    # The pool's threads make the parts' fragment records while this thread makes the
+    # triangle records, which the parts need only for the stage itself.
+    ready = Future()
 
     def shade(batch):
-        return _shade(scan, stream, rank, dda, stage, image, owner, zbuf, batch, keep)
+        return _shade(scan, ready, rank, len(used), dda, stage, image, owner, zbuf, batch, keep)
 
-    if len(batches) > 1 and workers.jobs() > 1:
-        parts = list(workers.pool().map(shade, batches))
-    else:
-        parts = [shade(batch) for batch in batches]
-    _share(timings, time.perf_counter() - start, parts)
+    parallel = len(batches) > 1 and workers.jobs() > 1
+    running = [workers.pool().submit(shade, batch) for batch in batches] if parallel else []
+    made = time.perf_counter()
+    try:
+        tri, tables, palette = fixed_triangles(prepared, float_triangles(prepared, scan.view, used), used)
+        reference = FragmentStream(cfg, tri, np.zeros(0, fragment_dtype(cfg)), tables, palette)
+        stream, cull = cull_frame_lights(scan, reference, used) if skip else (reference, None)
+    except BaseException as e:
+        ready.set_exception(e)   # the waiting parts stop with it
+        raise
+    ready.set_result(stream)
+    made = time.perf_counter() - made
+    parts = [job.result() for job in running] if parallel else [shade(batch) for batch in batches]
+    _share(timings, time.perf_counter() - start, made, parts)
     del batches, owner, zbuf
     counts = (per_source[used], np.zeros(len(used), np.int64))
     shaded = (sum((p[2] for p in parts), np.zeros(len(used), np.int64)), counts[1])
     stats["shaded"] = int(shaded[0].sum())
     colors = np.concatenate([np.zeros((0, 3), np.uint16)] + [p[0] for p in parts])
     pix = np.concatenate([np.zeros(0, np.int64)] + [p[1] for p in parts])
+    if keep and len(parts) > 1:
+        # The bands' parts follow one another band by band; the stream runs piece by
+        # piece, each piece's pixels row by row: (piece, pixel) orders the fragments.
+        order = np.argsort(np.concatenate([np.zeros(0, np.int64)] + [p[4] for p in parts]) * (width * height) + pix)
+        colors, pix = colors[order], pix[order]
     del parts
     start = time.perf_counter()
     image = image.reshape(height, width, 3)
@@ -110,24 +131,53 @@ def render_visible(prepared, size, skip: bool = False, progress=None, keep: bool
 def _last_writers(scan, progress):
     """One pass over the batches: depth buffer, last writer (piece, -1 for none) of each pixel,
     stream fragments per input triangle, the colour DDA's longest walk, and each batch's
-    spans (what the shown fragments are made from)."""
+    spans (what the shown fragments are made from).
+
+    The frame's rows are cut into one band per thread of the pool (``row_bands``), each
+    rasterized on its own: a pixel's early test sees only that pixel's fragments, so
+    the bands write disjoint parts of the buffers and their counts add up to the frame's.
+    """
     cfg, setup = scan.cfg, scan.setup
     width, height = scan.size
     zbuf = depth_buffer(cfg, scan.size)
     owner = np.full(width * height, -1, dtype=np.int32)
-    per_source = np.zeros(len(scan.prepared.geometry.triangles), np.int64)
-    steps, batches = 0, []
-    for spans, frags in raster_batches(cfg, setup, scan.size, zbuf, progress):
-        steps = max(steps, dda_max_steps(setup, spans))
-        if not len(frags.x):
-            continue
-        pix = frags.y * width + frags.x
-        # The batch's last writer of a pixel is the one fragment that set its depth.
-        last = frags.depth == zbuf.take(pix)
-        owner[pix[last]] = frags.piece[last]
-        per_source += np.bincount(setup.source.take(frags.piece), minlength=len(per_source))
-        batches += _parts(spans)
-    return zbuf, owner, per_source, steps, batches
+    bands = row_bands(setup, height, workers.jobs())
+    shown = _band_progress(progress, len(bands))
+
+    def band(k):
+        per_source = np.zeros(len(scan.prepared.geometry.triangles), np.int64)
+        steps, batches = 0, []
+        for spans, frags in raster_batches(cfg, setup, scan.size, zbuf, shown(k), bands[k]):
+            steps = max(steps, dda_max_steps(setup, spans))
+            if not len(frags.x):
+                continue
+            pix = frags.y * width + frags.x
+            # The batch's last writer of a pixel is the one fragment that set its depth.
+            last = frags.depth == zbuf.take(pix)
+            owner[pix[last]] = frags.piece[last]
+            per_source += np.bincount(setup.source.take(frags.piece), minlength=len(per_source))
+            batches += _parts(spans)
+        return per_source, steps, batches
+
+    done = list(workers.pool().map(band, range(len(bands)))) if len(bands) > 1 else [band(0)]
+    per_source = sum(d[0] for d in done)
+    return zbuf, owner, per_source, max(d[1] for d in done), [b for d in done for b in d[2]]
+
+
+def _band_progress(progress, count):
+    """Per band, a ``progress(done, total)`` that reports the bands' pieces together."""
+    if progress is None:
+        return lambda k: None
+    done = [0] * count
+    lock = threading.Lock()
+
+    def of(k):
+        def report(pieces, total):
+            with lock:
+                done[k] = pieces
+                progress(sum(done), total * count)
+        return report
+    return of
 
 
 def _parts(spans):
@@ -138,10 +188,11 @@ def _parts(spans):
     return [Spans(*(getattr(spans, f)[a:b] for f in ("piece", "y", "x0", "x1"))) for a, b in zip(bounds[:-1], bounds[1:])]
 
 
-def _shade(scan, stream, rank, dda, stage, image, owner, zbuf, batch, kept):
-    """Colours and pixels (``kept``; else empty), shaded fragments per stream triangle and
-    (stream, fragment) seconds of one batch's visible fragments, whose colours are written into
-    ``image``."""
+def _shade(scan, ready, rank, triangles, dda, stage, image, owner, zbuf, batch, kept):
+    """Colours, pixels and pieces (``kept``; else empty), shaded fragments per stream
+    triangle and (stream, fragment) seconds of one batch's visible fragments, whose
+    colours are written into ``image``. ``ready`` is the future of the stream's triangle
+    records, waited for once the part's own records are made; ``triangles`` their count."""
     start = time.perf_counter()
     width = scan.size[0]
     spans = batch
@@ -162,21 +213,24 @@ def _shade(scan, stream, rank, dda, stage, image, owner, zbuf, batch, kept):
     low = int(triangle[0]) if len(triangle) else 0
     high = int(triangle[-1]) + 1 if len(triangle) else 0
     frag = fixed_fragments(frame, triangle - low, normals, indices, texels, dda)
-    part = FragmentStream(stream.cfg, stream.triangles[low:high], frag, stream.power_tables, stream.palette)
     made = time.perf_counter()
+    stream = ready.result()
+    waited = time.perf_counter()
+    part = FragmentStream(stream.cfg, stream.triangles[low:high], frag, stream.power_tables, stream.palette)
     colors = stage(part)
     image[pix] = colors
-    shaded = np.bincount(triangle, minlength=len(stream.triangles))
+    shaded = np.bincount(triangle, minlength=triangles)
     if not kept:
         # New empty arrays: a slice would keep the part's colours and pixels alive (14 bytes a fragment).
-        colors, pix = np.zeros((0, 3), colors.dtype), np.zeros(0, pix.dtype)
-    return colors, pix, shaded, (made - start, time.perf_counter() - made)
+        colors, pix, piece = np.zeros((0, 3), colors.dtype), np.zeros(0, pix.dtype), np.zeros(0, piece.dtype)
+    return colors, pix, shaded, (made - start, time.perf_counter() - waited), piece
 
 
-def _share(timings, seconds, parts):
-    """Split the shading's wall time between ``stream`` and ``fragment`` as the parts spent it
-    (they overlap on the pool's threads)."""
-    made = sum(p[3][0] for p in parts)
+def _share(timings, seconds, serial, parts):
+    """Split the shading's wall time between ``stream`` (the triangle records, ``serial``
+    seconds, and the parts' fragment records) and ``fragment`` (the stage) as they spent
+    it: they overlap on the pool's threads."""
+    made = serial + sum(p[3][0] for p in parts)
     staged = sum(p[3][1] for p in parts)
     total = made + staged or 1.0
     timings["stream"] = timings.get("stream", 0.0) + seconds * made / total

@@ -44,7 +44,7 @@ STAT_NAMES = (
 # With ``unit_switch``, also: fragments that switch the diffuse, the specular, every unit off.
 SWITCH_STAT_NAMES = ("diffuse_switched_off", "specular_switched_off", "units_switched_off")
 
-_CHUNK = 1 << 18  # fragments per pass: keeps the temporaries cache-sized
+_CHUNK = 1 << 15  # fragments per pass: keeps the temporaries (8 bytes a fragment each) in the caches
 
 
 

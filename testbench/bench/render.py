@@ -80,11 +80,12 @@ def time_model(size: int, frames: int):
     start = time.perf_counter()
     prepared = prepare_scene(load_scene("bench-torus"), EngineConfig())
     assets = time.perf_counter() - start
-    render_visible(prepared, (size, size), skip=True)   # warm-up, as the peer's first frame
+    # As gbump render calls it: the image alone (keep=False).
+    render_visible(prepared, (size, size), skip=True, keep=False)   # warm-up, as the peer's first frame
     totals, stages, stats = [], {name: [] for name in STAGES}, None
     for _ in range(frames):
         start = time.perf_counter()
-        result = render_visible(prepared, (size, size), skip=True)
+        result = render_visible(prepared, (size, size), skip=True, keep=False)
         totals.append(time.perf_counter() - start)
         for name in STAGES:
             stages[name].append(result.timings.get(name, 0.0))
