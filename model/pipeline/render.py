@@ -304,6 +304,8 @@ def render_frame(frame: Frame, mode: str = "fixed", skip: bool = False, stream_r
     if mode == "fixed":
         # Bookkeeping, outside the frame's time.
         stats["skip"] = frame_skip_report(frame, reference, stream if skip else None, cull)
+        if skip:
+            stats["skip"]["model_stage"] = "numpy"   # the event counts need the NumPy stage
     return RenderResult(mode, frame.size, image, stream, float_stream, colors, background, cfg.color_max,
                         stats, timings, xy)
 

@@ -38,7 +38,7 @@ from gbump.model.pipeline.render import (RenderResult, add_time, build_frame, fr
                                          sum_stage_stats)
 from gbump.model.pipeline.stream import fixed_fragments, fixed_triangles, float_triangles, fragment_parts
 from gbump.model.skip.frame import cull_frame_lights, frame_skip_report
-from gbump.model.spec.compiled_stage import fragment_stage_compiled
+from gbump.model.spec.compiled_stage import fragment_stage_compiled, kernel_available
 from gbump.model.spec.fixedpoint import unorm_code
 from gbump.model.spec.fragment import fragment_stage_fixed
 from gbump.model.spec.records import FragmentStream, fragment_dtype
@@ -123,6 +123,8 @@ def render_visible(prepared, size, skip: bool = False, progress=None, keep: bool
     timings["frame"] = sum(timings.values())
     scan.stats = stats
     stats["skip"] = frame_skip_report(scan, reference, stream if skip else None, cull, counts, shaded)
+    if skip:
+        stats["skip"]["model_stage"] = "compiled" if kernel_available() else "numpy"
     y = pix // width
     xy = ((pix - y * width).astype(np.uint16), y.astype(np.uint16))   # sides are at most 16384
     return RenderResult("fixed", scan.size, image, None, None, colors, background, cfg.color_max, stats, timings, xy)
