@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import atexit
 import importlib
 import os
 import sys
+import threading
 import warnings
+from typing import NoReturn
 
 from gbump.model.errors import GbumpError
 from gbump.model.files import reason
@@ -83,5 +86,34 @@ def _run(args) -> tuple[int, str | None]:
         return 2, f"error: {where}{reason(e)}"
 
 
+def cli() -> NoReturn:
+    """The ``gbump`` command: :func:`main` on the process's arguments, then the process ends."""
+    _end(main())
+
+
+def _end(code: int) -> NoReturn:
+    """Exit with ``code``, without the interpreter's teardown when nothing is left running.
+
+    Once the verb has returned, the files it wrote are closed (written atomically, in
+    ``with`` blocks); the atexit functions and the flush of stdout and stderr still run here.
+    An ordinary exit would add freeing each object of each module one by one and stopping
+    NumPy's BLAS threads: a tenth of a second of a one-second render, which the system
+    does at once when the process ends. A thread still running, other than the model's
+    idle pool, gets the ordinary exit, which waits for it.
+    """
+    workers = sys.modules.get("gbump.model.pipeline.workers")   # the pool exists only if this is loaded
+    if workers is not None:
+        workers.close()
+    if threading.active_count() > 1:
+        sys.exit(code)
+    atexit._run_exitfuncs()   # what the interpreter would run first, and then forget
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except OSError:
+        sys.exit(code)        # the ordinary exit reports what is left unwritten
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    cli()

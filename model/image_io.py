@@ -110,10 +110,11 @@ def write_image(path, image, color_max: int | None = None) -> None:
         fmt, dtype = oiio.UINT8, np.uint8
         convert = lambda pixels: np.floor(np.clip(pixels, 0, 1) * 255 + 0.5).astype(np.uint8)  # noqa: E731
     data = np.empty((rows, cols, channels), dtype)
+    convert = _by_code(convert, image, color_max)
     # A few rows at a time: a whole 16384² frame in float64 would be 6 GiB, and each step a copy.
     step = max(_CONVERT_PIXELS // max(cols, 1), 1)
     for top in range(0, rows, step):
-        data[top:top + step] = convert(to_float(image[top:top + step], color_max))
+        data[top:top + step] = convert(image[top:top + step])
     with atomic_path(path, lambda tmp: _check_written(tmp, path, data, fmt)) as tmp, quiet_stderr():
         out = oiio.ImageOutput.create(str(tmp))
         spec = oiio.ImageSpec(cols, rows, channels, fmt)
@@ -130,6 +131,25 @@ def write_image(path, image, color_max: int | None = None) -> None:
         if not (written and closed):
             out.geterror()  # the library's words name the temporary file; ours name the cause
             raise GbumpError(f"{path}: cannot write the image: {short_write(tmp)}")
+
+
+def _by_code(convert, image: np.ndarray, color_max: int | None):
+    """``convert`` of ``to_float`` as a function of the image's pixels.
+
+    Integer codes take it from a table of every code's conversion: the same
+    arithmetic on the same values, so the same result, without a float64 copy
+    of the image. A code outside [0, color_max] converts as the nearest end,
+    as the conversion clips to [0, 1]. When the table is the identity (8-bit
+    codes into 8 bits), the clipped codes themselves are the result.
+    """
+    if color_max is None or not np.issubdtype(image.dtype, np.integer):
+        return lambda pixels: convert(to_float(pixels, color_max))
+    codes = np.arange(color_max + 1)
+    table = convert(to_float(codes, color_max))
+    if np.array_equal(table, codes) and np.can_cast(np.min_scalar_type(color_max), image.dtype):
+        low, high = image.dtype.type(0), image.dtype.type(color_max)   # clipping in the codes' own type is fast
+        return lambda pixels: np.clip(pixels, low, high).astype(table.dtype)
+    return lambda pixels: np.take(table, pixels, mode="clip")
 
 
 def check_image_output(path) -> Path:
@@ -158,9 +178,15 @@ def _check_written(tmp: Path, path: Path, data: np.ndarray, fmt) -> None:
                 inp.close()
     oiio.geterror()  # the reader's complaint, if any, is replaced by the one line below
     back = None if back is None else np.asarray(back)
-    if back is None or back.size != data.size or back.reshape(data.shape).tobytes() != data.tobytes():
+    if back is None or back.size != data.size or not _same_bytes(back.reshape(data.shape), data):
         raise GbumpError(f"{path}: cannot write the image: the file read back is not the image written, "
                          f"{short_write(tmp)}")
+
+
+def _same_bytes(a: np.ndarray, b: np.ndarray) -> bool:
+    """Equal bit for bit (a NaN equals itself, -0.0 differs from 0.0), without copying either."""
+    return a.dtype == b.dtype and np.array_equal(np.ascontiguousarray(a).view(np.uint8),
+                                                 np.ascontiguousarray(b).view(np.uint8))
 
 
 def _one_line(text: str) -> str:

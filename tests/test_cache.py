@@ -34,7 +34,11 @@ def test_second_preparation_takes_the_assets_from_disk(tmp_path, monkeypatch):
 
     monkeypatch.setattr(prepare, "build_palette", refuse)
     monkeypatch.setattr(prepare, "make_bump_map", refuse)
+    monkeypatch.setattr(prepare, "bump_frames", refuse)
+    monkeypatch.setattr(prepare, "vertex_tangents", refuse)
     again = prepare.prepare_scene(scene, cfg)
+    for a, b in zip(fresh.frames + fresh.tangents, again.frames + again.tangents, strict=True):
+        assert np.array_equal(a, b) and a.dtype == b.dtype and a.shape == b.shape
     for a, b in zip(fresh.bump_maps, again.bump_maps):
         assert np.array_equal(a.values, b.values) and a.values.dtype == b.values.dtype
     for a, b in zip(fresh.palettes, again.palettes):

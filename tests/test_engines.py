@@ -81,7 +81,7 @@ def test_engines_on_a_curved_surface(torus_frame):
 
 
 def test_registry_and_costs():
-    assert ENGINE_NAMES[0] == GOURAUD and set(ENGINE_NAMES[1:]) == set(ENGINES)
+    assert ENGINE_NAMES == (GOURAUD, *ENGINES) and all(name == e.name for name, e in ENGINES.items())
     paper = gouraud_ops(EngineConfig())
     assert paper.per_fragment == OpCount(mul=3, lookup=1)
     assert paper.per_light == OpCount(mul=14, lookup=1)

@@ -178,6 +178,27 @@ def test_cli_render_json_and_image(tmp_path):
     assert image.shape == (48, 64, 3) and image.max() > 0.2
 
 
+_LOADED = """
+import sys
+from gbump.__main__ import main
+code = main(["render", "flat-artifact", "--size", "32x24", "--json"])
+print(" ".join(sorted(sys.modules)), file=sys.stderr)
+sys.exit(code)
+"""
+
+
+def test_a_render_loads_only_what_it_needs():
+    done = subprocess.run([sys.executable, "-c", _LOADED], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    loaded = done.stderr.split()
+    # The RTL, the testbench, the plots, the surveyed engines and (without -o) the image library.
+    unneeded = ("amaranth", "matplotlib", "optuna", "rich", "cocotb", "gbump.hdl", "gbump.testbench",
+                "gbump.model.engines.base", "gbump.model.engines.blinn", "gbump.model.engines.attributes",
+                "OpenImageIO")
+    assert not [name for name in loaded if name.startswith(unneeded)]
+    assert json.loads(done.stdout)["fragments"] > 0
+
+
 def test_cli_writes_exr_and_error_image(tmp_path):
     done = subprocess.run([sys.executable, "-m", "gbump", "render", "sphere-bricks", "--size", "48x36",
                            "--mode", "float", "-o", str(tmp_path / "f.exr"), "--compare", "ideal",
@@ -199,13 +220,19 @@ def test_two_halves_give_one_result(monkeypatch):
     assert whole.stats["stage"] == split.stats["stage"] and split.stats["stage"]["fragments"] > 100
 
 
-@pytest.mark.parametrize("name, color_max", [("a.png", 255), ("b.png", 1023), ("c.tif", None), ("d.exr", None)])
-def test_an_image_written_a_few_rows_at_a_time_is_the_whole_conversion(tmp_path, monkeypatch, name, color_max):
+@pytest.mark.parametrize("name, color_max, dtype", [
+    ("a.png", 255, np.int64), ("b.png", 1023, np.int64), ("c.tif", None, None), ("d.exr", None, None),
+    ("e.png", 255, np.uint16), ("f.png", 100, np.int16), ("g.tif", 4095, np.int32)])
+def test_an_image_written_a_few_rows_at_a_time_is_the_whole_conversion(tmp_path, monkeypatch, name, color_max,
+                                                                         dtype):
     import OpenImageIO as oiio
     from gbump.model import image_io
 
     rng = np.random.default_rng(7)
-    image = rng.integers(0, color_max + 1, (37, 11, 3)) if color_max else rng.random((37, 11, 3))
+    image = rng.integers(0, color_max + 1, (37, 11, 3)).astype(dtype) if color_max else rng.random((37, 11, 3))
+    if color_max and color_max != 1023:
+        # Codes beyond either end convert as the end (signed codes below 0, any code above the maximum).
+        image[0, :4, 0] = [color_max + 1, np.iinfo(dtype).max, np.iinfo(dtype).min, 0]
     monkeypatch.setattr(image_io, "_CONVERT_PIXELS", 50)   # blocks of 4 rows
     image_io.write_image(tmp_path / name, image, color_max)
     pixels = image_io.to_float(image, color_max)

@@ -8,42 +8,77 @@ arithmetic per fragment (:mod:`.ops`). ``ENGINES`` holds them by name;
 of them. The Gouraud bump engine itself renders through
 ``gbump.model.pipeline.render`` (its ``fixed`` and ``float`` modes); its cost is
 :func:`.gouraud.gouraud_ops`. ``docs/engines.md`` describes each engine.
+
+The engines' modules load when ``ENGINES`` (or ``Engine``, ``FragmentAttributes``)
+is first used: ``ENGINE_NAMES`` comes from ``engines.toml`` alone, so a command
+that only needs the names (``gbump render``'s options) does not load them.
 """
 
 from __future__ import annotations
 
+import importlib
 import time
+import tomllib
+from functools import cache
+from importlib.resources import files
 
-import numpy as np
-
-from gbump.model.engines import blinn, d3d6, harmony, sgi, texram, visa, visa_quaternion
-from gbump.model.engines.attributes import FragmentAttributes
-from gbump.model.engines.base import Engine, engine_colors
 from gbump.model.engines.gouraud import NAME as GOURAUD
 
-__all__ = ["ENGINES", "ENGINE_NAMES", "GOURAUD", "Engine", "FragmentAttributes", "render_engine"]
+__all__ = ["ENGINES", "ENGINE_NAMES", "GOURAUD", "Engine", "FragmentAttributes", "render_engine", "descriptions"]
 
-ENGINES: dict[str, Engine] = {e.name: e for e in (
-    blinn.ENGINE, texram.ENGINE, visa.ENGINE, visa_quaternion.ENGINE, d3d6.ENGINE, sgi.ENGINE, harmony.ENGINE)}
+
+@cache
+def descriptions() -> dict:
+    """``engines.toml``: each surveyed engine's description by name, in the survey's order."""
+    return tomllib.loads((files(__name__) / "engines.toml").read_text())
+
+
+# The surveyed engines in engines.toml's order; each is the module of its name, '-' written '_'.
+_SURVEYED = tuple(descriptions())
 
 # What ``gbump render --engine`` accepts: the Gouraud bump engine first (the default).
-ENGINE_NAMES = (GOURAUD, *ENGINES)
+ENGINE_NAMES = (GOURAUD, *_SURVEYED)
+
+# The names this package gives on first use, and the module each comes from.
+_LAZY = {"Engine": "base", "FragmentAttributes": "attributes"}
 
 
-def render_engine(frame, name: str, attrs: FragmentAttributes | None = None):
+def __getattr__(name: str):
+    if name == "ENGINES":
+        return _engines()
+    if name in _LAZY:
+        return getattr(_module(_LAZY[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+@cache
+def _engines() -> dict:
+    return {engine: _module(engine.replace("-", "_")).ENGINE for engine in _SURVEYED}
+
+
+def _module(name: str):
+    return importlib.import_module(f"{__name__}.{name}")
+
+
+def render_engine(frame, name: str, attrs=None):
     """Render ``frame`` with the surveyed engine ``name``: a float :class:`RenderResult`.
 
-    ``attrs``, if given, are the frame's attributes already gathered (several
-    engines on one frame share them).
+    ``attrs``, if given, are the frame's attributes already gathered (a
+    :class:`FragmentAttributes`; several engines on one frame share them).
     """
+    import numpy as np
+
+    from gbump.model.engines.attributes import FragmentAttributes
+    from gbump.model.engines.base import engine_colors
     from gbump.model.pipeline.render import RenderResult, compose
 
-    if name not in ENGINES:
-        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, not {name!r}")
+    engines = _engines()
+    if name not in engines:
+        raise ValueError(f"engine must be one of {', '.join(engines)}, not {name!r}")
     timings = dict(frame.timings)
     start = time.perf_counter()
     attrs = attrs if attrs is not None else FragmentAttributes(frame)
-    colors = engine_colors(ENGINES[name], attrs)
+    colors = engine_colors(engines[name], attrs)
     timings["fragment"] = time.perf_counter() - start
     background = np.asarray(frame.prepared.scene.background, dtype=np.float64)
     xy = (frame.fragments.x, frame.fragments.y)

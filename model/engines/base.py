@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
-from functools import cache
-from importlib.resources import files
 from typing import Callable
 
 import numpy as np
 
+from gbump.model.engines import descriptions
 from gbump.model.spec.fragment import combine_float
 from gbump.model.engines.attributes import FragmentAttributes
 from gbump.model.engines.ops import Ops
@@ -57,15 +55,10 @@ class Engine:
             raise ValueError(f"Engine.other_lights must be one of {OTHER_LIGHTS}, not {self.other_lights!r}")
 
 
-@cache
-def _descriptions() -> dict:
-    return tomllib.loads((files("gbump.model.engines") / "engines.toml").read_text())
-
-
 def describe(name: str, ops: Ops, shade: Callable, **facts) -> Engine:
     """The engine ``name`` as ``model/engines/engines.toml`` describes it, with its cost and
     shading function; ``facts`` fill the ``{placeholders}`` of its description."""
-    text = {key: value.format(**facts) for key, value in _descriptions()[name].items()}
+    text = {key: value.format(**facts) for key, value in descriptions()[name].items()}
     return Engine(name=name, ops=ops, shade=shade, **text)
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from gbump.model import cache
+from gbump.model.pipeline import geometry
 from gbump.model.scene import bumpmap, heightfield
 from gbump.model.scene.bumpmap import BumpMap, Map2D, make_bump_map, make_texture
 from gbump.model.config import EngineConfig
@@ -35,6 +36,10 @@ _PALETTES: dict[str, Palette] = {}
 _ASSETS = cache.DiskCache("assets", 512 << 20)
 _MAP_CODE = b"".join(Path(m.__file__).read_bytes() for m in (bumpmap, heightfield))
 _PALETTE_CODE = Path(palette_module.__file__).read_bytes()
+# The triangles' bump frames and the vertices' tangents: NumPy's arithmetic and the geometry stage's code.
+_FRAME_CODE = (np.__version__.encode(), Path(geometry.__file__).read_bytes())
+_FRAME_NAMES = ("t", "b", "n", "zero_area", "degenerate_uv")
+_TANGENT_NAMES = ("tu", "tv")
 
 
 @dataclass
@@ -102,8 +107,7 @@ def prepare_scene(scene: Scene, cfg: EngineConfig) -> PreparedScene:
         triangle_object=np.repeat(np.arange(len(meshes)), [len(m.triangles) for m in meshes]),
         objects=list(scene.objects),
     )
-    frames = bump_frames(geo.positions, geo.uvs, geo.triangles)
-    tangents = vertex_tangents(geo.positions, geo.triangles, frames)
+    frames, tangents = _frames(geo)
     where = [f"{scene.source}: {obj.key}" for obj in scene.objects]
     maps = [_bump_map(obj.bump, scene.base_dir, w + ".bump") for obj, w in zip(scene.objects, where)]
     textures = [make_texture(obj.material, scene.base_dir, w + ".material") for obj, w in zip(scene.objects, where)]
@@ -116,6 +120,18 @@ def prepare_scene(scene: Scene, cfg: EngineConfig) -> PreparedScene:
         indices = [palettes[p].indices.reshape(-1) for p in palette_of]
     unit_off = vertex_switches(scene, geo) if cfg.unit_switch else None
     return PreparedScene(scene, cfg, geo, frames, tangents, maps, textures, palettes, palette_of, indices, unit_off)
+
+
+def _frames(geo: SceneGeometry) -> tuple[tuple, tuple]:
+    """``bump_frames`` and ``vertex_tangents`` of the geometry, kept on disk by its vertices and triangles."""
+    key = cache.digest(geo.positions, geo.uvs, geo.triangles, *_FRAME_CODE)
+    entry = _ASSETS.load(key)
+    if entry is not None and set(entry) == {*_FRAME_NAMES, *_TANGENT_NAMES}:
+        return tuple(entry[name] for name in _FRAME_NAMES), tuple(entry[name] for name in _TANGENT_NAMES)
+    frames = bump_frames(geo.positions, geo.uvs, geo.triangles)
+    tangents = vertex_tangents(geo.positions, geo.triangles, frames)
+    _ASSETS.store(key, dict(zip(_FRAME_NAMES + _TANGENT_NAMES, frames + tangents)))
+    return frames, tangents
 
 
 def _map_key(cfg, bump: BumpMap) -> str:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 from concurrent.futures import ThreadPoolExecutor
 
-__all__ = ["set_jobs", "jobs", "pool"]
+__all__ = ["set_jobs", "jobs", "pool", "close"]
 
 _state = {"jobs": None, "pool": None}
 
@@ -19,10 +19,16 @@ def set_jobs(count: int | None) -> None:
     """Use ``count`` threads from now on (None: one per CPU); an existing pool of another width is shut down."""
     if count is not None and count < 1:
         raise ValueError(f"jobs must be a positive integer, not {count}")
-    if count != _state["jobs"] and _state["pool"] is not None:
+    if count != _state["jobs"]:
+        close()
+    _state["jobs"] = count
+
+
+def close() -> None:
+    """Shut the pool down once its work is done (its threads end); the next use makes a new one."""
+    if _state["pool"] is not None:
         _state["pool"].shutdown(wait=True)
         _state["pool"] = None
-    _state["jobs"] = count
 
 
 def jobs() -> int:
