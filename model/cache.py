@@ -61,13 +61,14 @@ class DiskCache:
     def _path(self, key: str) -> Path:
         return self.folder / f"{key}.npz"
 
-    def load(self, key: str) -> dict | None:
+    def load(self, key: str, names=None) -> dict | None:
+        """The entry's arrays (only ``names``, when given: each must be there), or None."""
         path = self._path(key)
         try:
             with np.load(path, allow_pickle=False) as data:
-                arrays = {name: data[name] for name in data.files}
+                arrays = {name: data[name] for name in (data.files if names is None else names)}
             os.utime(path)
-        except (OSError, ValueError, EOFError, zipfile.BadZipFile):
+        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile):
             return None
         return arrays
 

@@ -51,6 +51,10 @@ def _figures(diff):
     }
 
 
+# What _figures gives for differences that are all zero, however many (none included).
+_ZERO_FIGURES = {"psnr_db": math.inf, "max_abs_lsb": 0.0, "mean_abs_lsb": 0.0}
+
+
 def _same_codes(a, b, a_max, b_max) -> bool:
     """``a`` and ``b`` are the same integer codes at the same maximum."""
     a, b = np.asarray(a), np.asarray(b)
@@ -63,19 +67,24 @@ def compare_images(a, b, a_max: int | None = None, b_max: int | None = None, cov
     if _same_codes(a, b, a_max, b_max):
         # Every difference is zero (co-simulation's usual case): no float copies of the frames.
         shape, differing = np.shape(a), 0
-        diff = np.zeros(shape)
+
+        def figures(mask=None):
+            return dict(_ZERO_FIGURES)
     else:
         fa, fb = _pair(a, b, a_max, b_max)
         shape, diff = fa.shape, np.abs(fa - fb)
         a8 = np.floor(np.clip(fa, 0, 1) * 255 + 0.5)
         b8 = np.floor(np.clip(fb, 0, 1) * 255 + 0.5)
         differing = int(np.count_nonzero(np.any(a8 != b8, axis=-1)))
-    report = {**_figures(diff), "differing_pixels": differing, "pixels": int(shape[0] * shape[1])}
+
+        def figures(mask=None):
+            return _figures(diff if mask is None else diff[mask])
+    report = {**figures(), "differing_pixels": differing, "pixels": int(shape[0] * shape[1])}
     if covered is not None:
         covered = np.asarray(covered, dtype=bool)
         if covered.shape != shape[:2]:
             raise GbumpError(f"coverage mask of shape {covered.shape} does not fit images of shape {shape}")
-        report["covered"] = {**_figures(diff[covered]), "pixels": int(np.count_nonzero(covered))}
+        report["covered"] = {**figures(covered), "pixels": int(np.count_nonzero(covered))}
     return report
 
 

@@ -76,3 +76,26 @@ def test_bad_input_exits_2(capsys, tmp_path):
     bad.write_text("n_lights = 99\n")
     assert main(["cosim", "torus-spheres", "--config", str(bad)]) == 2
     assert "n_lights" in capsys.readouterr().err
+
+
+def _frame_parts(frame: cosim.FrameComparison):
+    return frame.image.tolist(), frame.mismatch_count, frame.mismatches, frame.compare
+
+
+def test_colours_equal_to_the_model_skip_the_frame_comparison_with_the_same_report():
+    from gbump.model.config import EngineConfig
+    from gbump.model.pipeline.render import render_scene
+    from gbump.model.scene.description import load_scene
+
+    render = render_scene(load_scene("torus-spheres"), EngineConfig(), "fixed", (64, 48), skip=True)
+    same = render.colors.copy()
+    short = cosim.compare_frames(render, same)
+    assert short.image is render.image   # nothing composed
+    assert _frame_parts(short) == _frame_parts(cosim.compare_frames(render, same, shortcut=False))
+    assert short.mismatch_count == 0 and short.compare["max_abs_lsb"] == 0
+    # One channel off by one LSB in some fragments: the whole comparison, shortcut or not.
+    off = same.copy()
+    off[::50, 1] ^= 1
+    short = cosim.compare_frames(render, off)
+    assert short.mismatch_count > 0 and short.image is not render.image
+    assert _frame_parts(short) == _frame_parts(cosim.compare_frames(render, off, shortcut=False))

@@ -3,7 +3,9 @@
 import numpy as np
 import pytest
 
+import gbump.testbench.simulation.verilator.engine as engine_module
 from cosim_testing import DEFAULT, MINIMAL, verilator
+from gbump.model.errors import GbumpError
 from gbump.model.spec.fragment import fragment_stage_fixed
 from gbump.model.spec.records import FragmentStream
 from gbump.testbench.simulation.protocol import COUNTERS, plan_stream
@@ -106,3 +108,39 @@ def test_a_stream_of_another_configuration_is_refused():
     stream, _ = random_stream(DEFAULT, 10, 2)
     with pytest.raises(ValueError, match="configuration"):
         verilator("minimal").run(stream)
+
+
+@pytest.mark.parametrize("name", ["default", "minimal"])
+def test_fragments_packed_in_small_pieces_behind_the_run_give_the_same_run(name, monkeypatch):
+    engine = verilator(name)
+    stream = stress_stream(engine.cfg, 3000, 40, seed=5)
+    stalls = StallPattern(3, 0.2, 0.3)
+    whole = engine.run(stream, stalls=stalls)
+    # Pieces of 7 to 29 fragments: the run waits for the packer many times, in wall time only.
+    monkeypatch.setattr(engine_module, "_FIRST_PIECE", 7)
+    monkeypatch.setattr(engine_module, "_LARGEST_PIECE", 29)
+    pieces = engine.run(stream, stalls=stalls)
+    assert np.array_equal(pieces.colors, whole.colors) and np.array_equal(whole.colors, fragment_stage_fixed(stream))
+    assert pieces.cycles == whole.cycles and pieces.counters == whole.counters
+
+
+def test_a_fragment_that_does_not_fit_in_a_later_piece_is_named_by_its_index_in_the_stream(monkeypatch):
+    engine = verilator("minimal")
+    stream = stress_stream(engine.cfg, 500, 10, seed=2)
+    stream.fragments["texel"][321, 1] = 256   # past the 8-bit texel field
+    monkeypatch.setattr(engine_module, "_FIRST_PIECE", 16)
+    monkeypatch.setattr(engine_module, "_LARGEST_PIECE", 64)
+    with pytest.raises(GbumpError, match=r"^fragment 321: field texel\[1\] = 256 does not fit 8 unsigned bits$"):
+        engine.run(stream)
+    assert engine.run(stress_stream(engine.cfg, 50, 3, seed=2)).counters["colors_out"] == 50   # nothing left waiting
+
+
+def test_installed_versions_are_those_importlib_metadata_reads():
+    import importlib.metadata
+
+    from gbump.testbench.simulation.verilator.build import installed_version
+
+    for name in ("amaranth", "verilator", "numpy"):
+        assert installed_version(name) == importlib.metadata.version(name)
+    with pytest.raises(importlib.metadata.PackageNotFoundError):
+        installed_version("no-such-distribution")

@@ -8,7 +8,7 @@ from gbump.model.config import EngineConfig
 from gbump.model.errors import GbumpError
 from gbump.model.spec.packing import as_ints, from_ints, pack, unpack, words_for
 from gbump.model.spec.record_fields import RECORDS, field_axes, leaves, record_width
-from gbump.testbench.simulation.packing import pack_stream
+from gbump.testbench.simulation.packing import pack_fragments, pack_stream
 from gbump.testbench.simulation.ports import PortMap
 from gbump.testbench.simulation.protocol import plan_stream
 from gbump.testbench.simulation.stimulus import random_stream
@@ -75,6 +75,15 @@ def test_a_colour_code_past_its_width_is_reported_with_the_triangle():
     with pytest.raises(GbumpError, match=rf"^bump state 2: field lights\[1\]\.specular_color\[2\] = {1 << CFG.color_bits} "
                                          rf"does not fit {CFG.color_bits} unsigned bits$"):
         pack_stream(stream, plan_stream(stream))
+
+
+def test_fragments_packed_in_pieces_join_into_the_whole_stream_words():
+    stream, _ = random_stream(CFG, 300, 7, seed=4)
+    plan = plan_stream(stream)
+    whole = pack_stream(stream, plan).frag
+    pieces = [pack_fragments(stream, plan, slice(start, start + 37)) for start in range(0, 300, 37)]
+    assert np.array_equal(np.concatenate(pieces), whole) and np.array_equal(pack_fragments(stream, plan), whole)
+    assert pack_stream(stream, plan, fragments=False).frag.shape == (0, whole.shape[1])
 
 
 def test_packed_fragments_carry_their_fields_and_end_bit():

@@ -51,3 +51,23 @@ def test_the_stream_is_handed_on_before_the_model_colours_it(tmp_path, monkeypat
         assert hit == cached and len(seen) == 1
         stream, colourings_before = seen[0]
         assert stream is result.stream and colourings_before == before
+
+
+def test_an_entry_gone_after_its_stream_was_read_is_rendered_again_and_the_stream_handed_on_once(tmp_path, monkeypatch):
+    from gbump.testbench.simulation import model_stream
+
+    monkeypatch.setenv("GBUMP_CACHE", str(tmp_path))
+    scene, cfg, size = load_scene("torus-spheres"), EngineConfig(), (24, 20)
+    model_render(scene, cfg, size, True)
+    load = model_stream._STREAMS.load
+
+    def stream_only(key, names=None):
+        # Another process prunes the entry between the stream's read and the rest's.
+        return load(key, names) if names == model_stream._STREAM_ARRAYS else None
+
+    monkeypatch.setattr(model_stream._STREAMS, "load", stream_only)
+    seen = []
+    result, hit = model_render(scene, cfg, size, True, seen.append)
+    assert not hit and len(seen) == 1
+    assert np.array_equal(seen[0].fragments, result.stream.fragments)
+    assert np.array_equal(result.image, render_scene(scene, cfg, "fixed", size, skip=True).image)

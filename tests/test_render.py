@@ -145,6 +145,8 @@ def test_metrics():
     # Equal codes take a shortcut, with the figures of the float comparison.
     codes = np.arange(48, dtype=np.uint16).reshape(4, 4, 3)
     assert compare_images(codes, codes.copy(), 47, 47, covered) == compare_images(codes / 47, codes / 47, covered=covered)
+    nothing = np.zeros((4, 4), bool)
+    assert compare_images(codes, codes.copy(), 47, 47, nothing) == compare_images(codes / 47, codes / 47, covered=nothing)
     with pytest.raises(GbumpError, match="coverage mask of shape"):
         compare_images(codes, codes, 47, 47, covered=np.ones((2, 2), bool))
 

@@ -20,16 +20,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gbump.model.config import EngineConfig
-from gbump.model.metrics import compare_images, json_ready
-from gbump.model.spec.fragment import fragment_stage_fixed
 from gbump.model.spec.records import FragmentStream
 
-from gbump.testbench.simulation.coverage import measure_coverage
 from gbump.testbench.simulation.model_stream import model_render
 from gbump.testbench.simulation.protocol import EngineResult
 from gbump.testbench.simulation.stalls import StallPattern
 
-__all__ = ["ENGINES", "make_engine", "CosimReport", "cosim_stream", "cosim_scene", "MISMATCHES_SHOWN"]
+# What is needed only once the RTL runs (the model's fragment stage, the coverage bins,
+# the metrics) is imported then, while it runs, not before it starts.
+
+__all__ = ["ENGINES", "make_engine", "CosimReport", "cosim_stream", "cosim_scene", "compare_frames", "FrameComparison",
+           "MISMATCHES_SHOWN"]
 
 ENGINES = ("verilator", "pysim", "icarus", "cocotb-verilator")
 MISMATCHES_SHOWN = 10
@@ -100,6 +101,8 @@ class CosimReport:
         return int(used[0] + sum(k * count for k, count in enumerate(used)))
 
     def as_json(self) -> dict:
+        from gbump.model.metrics import json_ready
+
         cycles = self.result.cycles
         return {
             "engine": self.engine,
@@ -143,6 +146,9 @@ def _mismatch(stream, i, expected, got) -> dict:
 
 def cosim_stream(engine, stream: FragmentStream, stalls: StallPattern | None = None) -> CosimReport:
     """Run ``stream`` on ``engine`` and compare each fragment's colour with the model's."""
+    from gbump.model.spec.fragment import fragment_stage_fixed
+    from gbump.testbench.simulation.coverage import measure_coverage
+
     stats = {}
     expected = fragment_stage_fixed(stream, stats)
     result = engine.run(stream, stalls=stalls or StallPattern())
@@ -167,15 +173,48 @@ def cosim_scene(scene, cfg: EngineConfig, size, engine, stalls: StallPattern | N
         # the Verilator engine releases the GIL): the wall time is the longer of the two.
         start = time.perf_counter()
         render, cached = model_render(scene, cfg, size, skip, lambda stream: running.append(
-            simulator.submit(engine.run, stream, stalls=stalls or StallPattern())))
+            _begin(engine, simulator, stream, stalls or StallPattern())))
         render_seconds = time.perf_counter() - start
+        from gbump.testbench.simulation.coverage import measure_coverage
+
+        covered = render.covered()   # while the RTL runs
         result = running[0].result()
-    stream = render.stream
     # The render's event counts are those of the fragment stage on this very stream.
     coverage = measure_coverage(cfg, render.stats["stage"], result)
-    rtl_image = render.recompose(result.colors)
-    differs = np.any(rtl_image != render.image, axis=2)
-    ys, xs = np.nonzero(differs)
+    frame = compare_frames(render, result.colors, covered=covered)
+    return CosimReport(engine.name, len(render.stream.fragments), frame.mismatch_count, frame.mismatches, result,
+                       coverage, {"render": render_seconds, "engine": result.seconds, "build": result.build_seconds},
+                       {"model": render.image, "rtl": frame.image, "color_max": render.color_max},
+                       render.stats.get("skip"), cached, frame.compare)
+
+
+@dataclass(frozen=True)
+class FrameComparison:
+    """The RTL's frame against the model's: the frame, the differing pixels, the first ones
+    in full, and the ``compare_images`` figures."""
+
+    image: np.ndarray
+    mismatch_count: int
+    mismatches: list
+    compare: dict
+
+
+def compare_frames(render, colors, shortcut: bool = True, covered=None) -> FrameComparison:
+    """The frame the RTL's per-fragment ``colors`` make, compared with the model's ``render``
+    (``covered``: its ``render.covered()``, if already made).
+
+    ``shortcut``: when the RTL's colours are the model's, its frame is the model's (both
+    are the same composition of the same colours), so nothing is composed or searched;
+    the figures are the same either way (the tests run both ways).
+    """
+    from gbump.model.metrics import compare_images
+
+    if shortcut and colors.dtype == render.colors.dtype and np.array_equal(colors, render.colors):
+        rtl_image, xs, ys = render.image, (), ()
+    else:
+        rtl_image = render.recompose(colors)
+        ys, xs = np.nonzero(np.any(rtl_image != render.image, axis=2))
+    stream = render.stream
     shown = []
     if len(xs):
         # The fragment that wrote a pixel last is the one the frame buffer shows.
@@ -185,11 +224,17 @@ def cosim_scene(scene, cfg: EngineConfig, size, engine, stalls: StallPattern | N
         for x, y in zip(xs[:MISMATCHES_SHOWN], ys[:MISMATCHES_SHOWN]):
             i = last_of[int(y) * width + int(x)]
             shown.append(_mismatch(stream, i, render.image[y, x], rtl_image[y, x]))
-    return CosimReport(engine.name, len(stream.fragments), int(len(xs)), shown, result, coverage,
-                       {"render": render_seconds, "engine": result.seconds, "build": result.build_seconds},
-                       {"model": render.image, "rtl": rtl_image, "color_max": render.color_max},
-                       render.stats.get("skip"), cached,
-                       compare_images(rtl_image, render.image, render.color_max, render.color_max, render.covered()))
+    covered = render.covered() if covered is None else covered
+    compare = compare_images(rtl_image, render.image, render.color_max, render.color_max, covered)
+    return FrameComparison(rtl_image, int(len(xs)), shown, compare)
+
+
+def _begin(engine, simulator, stream, stalls):
+    """``engine``'s run of ``stream`` under way, its ``result()`` to come. An engine that starts
+    a run itself (the Verilator engine's ``begin``) has the RTL running when this returns, before
+    the caller's next work takes the GIL; any other runs on ``simulator``."""
+    begin = getattr(engine, "begin", None)
+    return begin(stream, stalls=stalls) if begin else simulator.submit(engine.run, stream, stalls=stalls)
 
 
 def _last_writers(pix):

@@ -25,6 +25,9 @@ __all__ = ["model_render", "scene_key"]
 
 _STREAMS = cache.DiskCache("streams", 2 << 30)
 _STATS = ("stage", "skip", "fragments", "drawn", "triangles")
+# An entry's arrays: the stream's, then the rest of the render's.
+_STREAM_ARRAYS = ("triangles", "fragments", "power_tables", "palette")
+_RENDER_ARRAYS = ("image", "colors", "background", "stats")
 
 
 def _model_code() -> bytes:
@@ -66,20 +69,21 @@ def model_render(scene, cfg: EngineConfig, size, skip: bool, stream_ready=None):
     from the cache. ``stream_ready``, if given, is called with the stream as
     soon as it exists (before the model's colours are computed or loaded).
     """
-    from gbump.model.pipeline.render import RenderResult, render_scene
-
     key = cache.digest(scene_key(scene), cfg.digest(), tuple(size), bool(skip), _model_code())
-    entry = _STREAMS.load(key)
-    if entry is not None:
-        stream = FragmentStream(cfg, entry["triangles"], entry["fragments"], entry["power_tables"],
-                                entry["palette"] if entry["palette"].size else None)
-        if stream_ready is not None:
+    told = []
+
+    def tell(stream):
+        # Once: a render after a cache entry that went missing halfway has the same stream.
+        if stream_ready is not None and not told:
+            told.append(stream)
             stream_ready(stream)
-        stats = json.loads(bytes(entry["stats"]).decode())
-        xy = (stream.fragments["x"], stream.fragments["y"])
-        return RenderResult("fixed", tuple(size), entry["image"], stream, None, entry["colors"], entry["background"],
-                            cfg.color_max, stats, {}, xy), True
-    render = render_scene(scene, cfg, "fixed", size, skip=skip, stream_ready=stream_ready)
+
+    cached = _cached_render(key, cfg, size, tell)
+    if cached is not None:
+        return cached, True
+    from gbump.model.pipeline.render import render_scene
+
+    render = render_scene(scene, cfg, "fixed", size, skip=skip, stream_ready=tell)
     s = render.stream
     stats = {name: render.stats[name] for name in _STATS if name in render.stats}
     _STREAMS.store(key, {
@@ -88,3 +92,23 @@ def model_render(scene, cfg: EngineConfig, size, skip: bool, stream_ready=None):
         "image": render.image, "colors": render.colors, "background": render.background,
         "stats": np.frombuffer(json.dumps(stats).encode(), np.uint8)})
     return render, False
+
+
+def _cached_render(key, cfg: EngineConfig, size, stream_ready):
+    """The render kept under ``key``, or None. The stream is read first and handed to
+    ``stream_ready``; the rest, and the render's module, are read while the stream is simulated."""
+    entry = _STREAMS.load(key, _STREAM_ARRAYS)
+    if entry is None:
+        return None
+    stream = FragmentStream(cfg, entry["triangles"], entry["fragments"], entry["power_tables"],
+                            entry["palette"] if entry["palette"].size else None)
+    stream_ready(stream)
+    rest = _STREAMS.load(key, _RENDER_ARRAYS)
+    if rest is None:
+        return None
+    from gbump.model.pipeline.render import RenderResult
+
+    stats = json.loads(bytes(rest["stats"]).decode())
+    xy = (stream.fragments["x"], stream.fragments["y"])
+    return RenderResult("fixed", tuple(size), rest["image"], stream, None, rest["colors"], rest["background"],
+                        cfg.color_max, stats, {}, xy)

@@ -18,7 +18,7 @@ from gbump.model.spec.records import FragmentStream
 
 from gbump.testbench.simulation.protocol import DrivePlan, plan_stream
 
-__all__ = ["PackedStream", "pack_stream", "prepare"]
+__all__ = ["PackedStream", "pack_stream", "pack_fragments", "prepare"]
 
 
 @dataclass(frozen=True)
@@ -53,10 +53,12 @@ class PackedStream:
         return self.colors_from(from_ints(payloads, record_width("color", self.cfg)))
 
 
-def pack_stream(stream: FragmentStream, plan: DrivePlan) -> PackedStream:
+def pack_stream(stream: FragmentStream, plan: DrivePlan, fragments: bool = True) -> PackedStream:
+    """Every record of ``stream`` as payload words; ``fragments=False`` leaves ``frag``
+    with no row, for a driver that packs them in pieces with :func:`pack_fragments`."""
     cfg = stream.cfg
     first = plan.first.astype(np.uint8)
-    frag = pack("fragment", cfg, stream.fragments, end=plan.end)
+    frag = pack_fragments(stream, plan, slice(0, len(stream.fragments) if fragments else 0))
     # Every triangle is packed, so that an error names its index; the sent ones are driven.
     state = pack("bump_state", cfg, stream.triangles)[plan.state_rows]
     power = np.zeros((1, 1, 1), dtype=np.uint32)
@@ -70,6 +72,15 @@ def pack_stream(stream: FragmentStream, plan: DrivePlan) -> PackedStream:
         palette = pack("palette_entry", cfg, {"normal": palettes.reshape(-1, 3)})
         palette = palette.reshape(len(palettes), cfg.palette_entries, palette.shape[-1])
     return PackedStream(frag, first, state, power, palette, cfg)
+
+
+def pack_fragments(stream: FragmentStream, plan: DrivePlan, rows: slice = slice(None)) -> np.ndarray:
+    """(rows, words) the payload words of the fragments ``rows``, with their ``end`` bits.
+
+    Each row's words depend on that fragment alone, so pieces packed apart join into
+    the whole stream's words; a value that does not fit names its index in ``rows``.
+    """
+    return pack("fragment", stream.cfg, stream.fragments[rows], end=plan.end[rows])
 
 
 class _Payloads:

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import fcntl
 import hashlib
-import importlib.metadata
 import json
 import os
 import shutil
@@ -81,7 +80,7 @@ def _source_key(cfg: EngineConfig) -> str:
     files = sorted(Path(gbump.hdl.__file__).parent.glob("*.py")) + sorted(
         Path(gbump.model.spec.__file__).parent.glob("*.py")) + [Path(cache.__file__).with_name("config.py")]
     return cache.digest(cfg.digest(), *(f.read_bytes() for f in files), HARNESS.read_bytes(), FLAGS, CFLAGS, LDFLAGS,
-                        importlib.metadata.version("amaranth"), verilator_version())
+                        installed_version("amaranth"), verilator_version())
 
 
 def _indexed(cfg: EngineConfig, key: str) -> Build | None:
@@ -98,7 +97,21 @@ def _indexed(cfg: EngineConfig, key: str) -> Build | None:
 
 
 def verilator_version() -> str:
-    return importlib.metadata.version("verilator")
+    return installed_version("verilator")
+
+
+def installed_version(name: str) -> str:
+    """The version of the installed distribution ``name``, from the name of its ``.dist-info``
+    folder, the first on the path as ``importlib.metadata`` finds it, without importing that
+    (a twentieth of a second of every co-simulation's start); ``importlib.metadata`` otherwise."""
+    for folder in sys.path:
+        for found in Path(folder or ".").glob(f"{name}-*.dist-info"):
+            version = found.name[len(name) + 1:-len(".dist-info")]
+            if "-" not in version:
+                return version
+    import importlib.metadata
+
+    return importlib.metadata.version(name)
 
 
 def cpp_name(name: str) -> str:

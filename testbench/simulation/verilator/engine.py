@@ -3,19 +3,24 @@
 Python packs every record into uint32 payload words (NumPy, whole columns),
 hands the arrays to ``gbump_run`` in the compiled harness, and unpacks the
 colours. The protocol loop, table loads, stalls and counters all run in C++.
+The call runs on a thread of its own (ctypes releases the GIL) as soon as the
+first fragments are packed: Python packs the rest while the RTL runs, and the
+harness waits for a fragment not packed yet, in wall time, never in cycles.
 """
 
 from __future__ import annotations
 
 import ctypes
+import threading
 import time
 
 import numpy as np
 
 from gbump.model.config import EngineConfig
+from gbump.model.errors import GbumpError
 from gbump.model.spec.records import FragmentStream
 
-from gbump.testbench.simulation.packing import pack_stream
+from gbump.testbench.simulation.packing import pack_fragments, pack_stream
 from gbump.testbench.simulation.protocol import COUNTERS, WATCHDOG_CYCLES, EngineError, EngineResult, plan_stream
 from gbump.testbench.simulation.stalls import INPUT_LANE, OUTPUT_LANE, StallPattern
 from gbump.testbench.simulation.verilator.build import Build, build
@@ -30,6 +35,9 @@ _STATUS = {
     2: "the RTL sent more colours than it was sent fragments",
     3: "the RTL did not take exactly one bump state per triangle",
 }
+# Fragments packed before the run starts, then in pieces of twice as many up to the largest:
+# the RTL starts after a millisecond of packing, and the packer stays ahead of it.
+_FIRST_PIECE, _LARGEST_PIECE = 4096, 65536
 
 
 class _Run(ctypes.Structure):
@@ -42,6 +50,8 @@ class _Run(ctypes.Structure):
         ("stall_seed", ctypes.c_uint64), ("input_threshold", ctypes.c_uint64),
         ("output_threshold", ctypes.c_uint64), ("watchdog", ctypes.c_uint64),
         ("color_words", _U32), ("counters", ctypes.c_uint64 * len(COUNTERS)),
+        ("frags_ready", ctypes.c_uint64), ("cancelled", ctypes.c_uint64),
+        ("colors_done", ctypes.c_uint64), ("finished", ctypes.c_uint64),
     ]
 
 
@@ -69,6 +79,12 @@ class VerilatorEngine:
         self._lib.gbump_run.argtypes = [ctypes.POINTER(_Run)]
         self._lib.gbump_run.restype = ctypes.c_int
         self._lib.gbump_stalls.restype = None
+        self._lib.gbump_feed.argtypes = [ctypes.POINTER(_Run), ctypes.c_uint64]
+        self._lib.gbump_feed.restype = None
+        self._lib.gbump_cancel.argtypes = [ctypes.POINTER(_Run)]
+        self._lib.gbump_cancel.restype = None
+        self._lib.gbump_wait_colors.argtypes = [ctypes.POINTER(_Run), ctypes.c_uint64]
+        self._lib.gbump_wait_colors.restype = ctypes.c_uint64
         self._check_layout()
         # Whether the harness found Verilator's scheduler entry points (harness.cpp, evaluate()).
         self.direct_schedule = bool(self._lib.gbump_direct_schedule())
@@ -100,37 +116,110 @@ class VerilatorEngine:
         The stall arguments are those of :meth:`gbump.testbench.simulation.pysim.PysimEngine.run`:
         ``stall_prob`` on both sides from seed ``stall_seed``, or ``stalls`` explicitly.
         """
-        start = time.perf_counter()
         if stalls is None:
             stalls = StallPattern(stall_seed or 0, stall_prob, stall_prob)
+        return self.begin(stream, stalls=stalls).result()
+
+    def begin(self, stream: FragmentStream, *, stalls: StallPattern) -> _Running:
+        """:meth:`run` under way: returns once the RTL runs; its ``result()`` is run's."""
         if stream.cfg != self.cfg:
             raise ValueError("the stream's configuration is not the engine's")
-        plan = plan_stream(stream)
-        packed = pack_stream(stream, plan)
-        n = len(stream.fragments)
-        colors = np.zeros((n, self.ports.stream("color", "payload").words), dtype=np.uint32)
-        # Contiguous copies that stay referenced until the call returns.
-        frag, state, power_words, palette_words = (
-            np.ascontiguousarray(a, dtype=np.uint32) for a in (packed.frag, packed.state, packed.power, packed.palette))
-        first = np.ascontiguousarray(packed.first, dtype=np.uint8)
-        at, power, palette = (np.ascontiguousarray(a, dtype=np.int64)
-                              for a in (plan.load_at, plan.load_power, plan.load_palette))
-        run = _Run(
+        return _Running(self, stream, stalls)
+
+
+class _Running:
+    """One stream in the harness, started with its first fragments packed. A thread of its
+    own packs the rest ahead of the run and unpacks the colours behind it."""
+
+    def __init__(self, engine: VerilatorEngine, stream: FragmentStream, stalls: StallPattern):
+        start = time.perf_counter()
+        self.engine, self.lib, self.stream = engine, engine._lib, stream
+        self.plan = plan = plan_stream(stream)
+        self.packed = packed = pack_stream(stream, plan, fragments=False)
+        n, ports = len(stream.fragments), engine.ports
+        self.words = np.zeros((n, ports.stream("color", "payload").words), dtype=np.uint32)
+        self.frag = np.empty((n, ports.stream("frag", "payload").words), dtype=np.uint32)
+        # Contiguous copies that stay referenced until the run returns.
+        self.arrays = state, power_words, palette_words, first, at, power, palette = (
+            *(np.ascontiguousarray(a, dtype=np.uint32) for a in (packed.state, packed.power, packed.palette)),
+            np.ascontiguousarray(packed.first, dtype=np.uint8),
+            *(np.ascontiguousarray(a, dtype=np.int64) for a in (plan.load_at, plan.load_power, plan.load_palette)))
+        self.run = _Run(
             n_frags=n, n_states=len(state), n_loads=len(at),
-            frag_words=_pointer(frag, _U32), first=_pointer(first, _U8), state_words=_pointer(state, _U32),
+            frag_words=_pointer(self.frag, _U32), first=_pointer(first, _U8), state_words=_pointer(state, _U32),
             load_at=_pointer(at, _I64), load_power=_pointer(power, _I64), load_palette=_pointer(palette, _I64),
             power_words=_pointer(power_words, _U32), palette_words=_pointer(palette_words, _U32),
             stall_seed=stalls.seed & _MASK, input_threshold=stalls.input_threshold,
             output_threshold=stalls.output_threshold, watchdog=WATCHDOG_CYCLES,
-            color_words=_pointer(colors, _U32),
+            color_words=_pointer(self.words, _U32),
         )
-        status = self._lib.gbump_run(ctypes.byref(run))
+        self.pieces = _pieces(n)
+        first_piece = next(self.pieces, None)
+        if first_piece is not None:
+            self._pack(first_piece)   # an error here: nothing runs yet
+        self.status = []
+        self.simulator = threading.Thread(target=lambda: self.status.append(self.lib.gbump_run(ctypes.byref(self.run))),
+                                          name="gbump-verilator", daemon=True)
+        self.simulator.start()
+        self.value = self.error = None
+        self.packer = threading.Thread(target=self._follow, args=(start,), name="gbump-packer", daemon=True)
+        self.packer.start()
+
+    def result(self) -> EngineResult:
+        """The run's result once it has ended, or its error."""
+        self.packer.join()
+        if self.error is not None:
+            raise self.error
+        return self.value
+
+    def _follow(self, start: float) -> None:
+        """The packer's thread: the rest of the fragments, then the colours, then the result."""
+        try:
+            status, colors = self._pack_and_unpack()
+            self.value = self._result(status, colors, start)
+        except BaseException as e:   # result() raises it in the caller's thread
+            self.error = e
+
+    def _pack_and_unpack(self) -> tuple[int, np.ndarray]:
+        """``gbump_run``'s status and the (N, 3) colours."""
+        colors = np.zeros((len(self.frag), 3), dtype=np.uint16)
+        try:
+            for rows in self.pieces:
+                self._pack(rows)
+            for rows in _pieces(len(self.frag)):
+                if self.lib.gbump_wait_colors(ctypes.byref(self.run), rows.stop) < rows.stop:
+                    break   # the run stopped short: its status says why
+                colors[rows] = self.packed.colors_from(self.words[rows])
+        finally:
+            if not self.run.finished:
+                self.lib.gbump_cancel(ctypes.byref(self.run))   # a run waiting for a fragment returns
+            self.simulator.join()
+        return self.status[0], colors
+
+    def _result(self, status: int, colors: np.ndarray, start: float) -> EngineResult:
+        run, engine = self.run, self.engine
         if status:
             message = _STATUS.get(status, f"harness status {status}").format(watchdog=WATCHDOG_CYCLES)
             raise EngineError(f"verilator engine: {message} (cycle {run.counters[0]})")
         counters = dict(zip(COUNTERS, (int(v) for v in run.counters)))
-        return EngineResult(packed.colors_from(colors), counters["cycles"], self.name, counters,
-                            time.perf_counter() - start, 0.0 if self.build.cached else self.build.seconds)
+        return EngineResult(colors, counters["cycles"], engine.name, counters,
+                            time.perf_counter() - start, 0.0 if engine.build.cached else engine.build.seconds)
+
+    def _pack(self, rows: slice) -> None:
+        try:
+            self.frag[rows] = pack_fragments(self.stream, self.plan, rows)
+        except GbumpError:
+            pack_fragments(self.stream, self.plan)   # the same error, naming the fragment's index in the stream
+            raise
+        self.lib.gbump_feed(ctypes.byref(self.run), rows.stop)
+
+
+def _pieces(n: int):
+    """Slices that cover 0..n-1: a small first one, then each twice the last up to the largest."""
+    start, size = 0, _FIRST_PIECE
+    while start < n:
+        yield slice(start, min(start + size, n))
+        start, size = start + size, min(2 * size, _LARGEST_PIECE)
 
 
 _ENGINES: dict = {}

@@ -10,9 +10,11 @@
 // gbump_ports.h (written per build from ports.json by build.py) names the
 // top's class and ports and gives the payload word counts.
 
+#include <condition_variable>
 #include <cstdint>
 #include <cstring>
 #include <memory>
+#include <mutex>
 
 #include "verilated.h"
 #include "gbump_ports.h"
@@ -75,18 +77,97 @@ namespace {
 
 bool direct_schedule() { return GBUMP_SCHEDULE() && GBUMP_SCHEDULE(_phase__act) && GBUMP_SCHEDULE(_phase__nba); }
 
-// The inputs have changed: every region, as eval() runs them.
-void evaluate(GBUMP_TOP* top) {
-    if (direct_schedule()) GBUMP_SCHEDULE()(top->rootp);
-    else top->eval();
-}
+// The top's inputs but the clock, as the harness drives them: the one-bit and address ports
+// by value, each payload port by the row of the run's arrays it was last given (the harness
+// is their only writer, so equal rows are equal payloads).
+struct Inputs {
+    uint64_t frag_valid = 0, state_valid = 0, color_ready = 0, power_we = 0, power_addr = 0,
+             palette_we = 0, palette_addr = 0;
+    int64_t frag_row = -1, state_row = -1, power_row = -1, palette_row = -1;
 
-// The clock rises, nothing else changes since evaluate().
-void rising_edge(GBUMP_TOP* top) {
-    top->clk = 1;
-    if (!direct_schedule()) { top->eval(); return; }
-    do { while (GBUMP_SCHEDULE(_phase__act)(top->rootp)) {} } while (GBUMP_SCHEDULE(_phase__nba)(top->rootp));
-}
+    bool operator==(const Inputs&) const = default;
+};
+
+// Drives the top's inputs and evaluates it. While the inputs stay what the last evaluation
+// saw, the input-combinational region would compute again what the last edge's NBA region
+// left (Verilator replicates each piece of logic into every region whose variables it
+// reads), so it is skipped: in a fragment's light cycles only the sink's ready may change.
+class Driver {
+public:
+    explicit Driver(GBUMP_TOP* top) : top_(top) {}
+
+    void frag(const uint32_t* words, int64_t row) {
+        top_->GBUMP_FRAG_VALID = 1;
+        if (row != now_.frag_row) put(top_->GBUMP_FRAG_PAYLOAD, words + row * FRAG_WORDS);
+        now_.frag_row = row;
+    }
+    void state(const uint32_t* words, int64_t row) {
+        top_->GBUMP_STATE_VALID = 1;
+        if (row != now_.state_row) put(top_->GBUMP_STATE_PAYLOAD, words + row * STATE_WORDS);
+        now_.state_row = row;
+    }
+#if GBUMP_HAS_POWER
+    void power(const uint32_t* words, int64_t table, int64_t entry) {
+        const int64_t row = table * POWER_ENTRIES + entry;
+        top_->power_we = 1;
+        top_->power_addr = entry;
+        if (row != now_.power_row) put(top_->power_data, words + row * POWER_WORDS);
+        now_.power_row = row;
+    }
+#endif
+#if GBUMP_HAS_PALETTE
+    void palette(const uint32_t* words, int64_t palette, int64_t entry) {
+        const int64_t row = palette * PALETTE_ENTRIES + entry;
+        top_->palette_we = 1;
+        top_->palette_addr = entry;
+        if (row != now_.palette_row) put(top_->palette_data, words + row * PALETTE_WORDS);
+        now_.palette_row = row;
+    }
+#endif
+
+    // The inputs have changed (or may have): every region, as eval() runs them.
+    void evaluate() {
+        if (!direct_schedule()) { top_->eval(); return; }
+        read_scalars();
+        if (!seen_valid_ || !(now_ == seen_)) {
+            seen_ = now_;
+            seen_valid_ = true;
+            GBUMP_SCHEDULE()(top_->rootp);
+        } else {
+            clock_regions();  // the clock's fall, seen by the edge detector
+        }
+    }
+
+    // The clock rises, nothing else changes since evaluate().
+    void rising_edge() {
+        top_->clk = 1;
+        if (!direct_schedule()) { top_->eval(); return; }
+        clock_regions();
+    }
+
+private:
+    void read_scalars() {
+        now_.frag_valid = top_->GBUMP_FRAG_VALID;
+        now_.state_valid = top_->GBUMP_STATE_VALID;
+        now_.color_ready = top_->GBUMP_COLOR_READY;
+#if GBUMP_HAS_POWER
+        now_.power_we = top_->power_we;
+        now_.power_addr = top_->power_addr;
+#endif
+#if GBUMP_HAS_PALETTE
+        now_.palette_we = top_->palette_we;
+        now_.palette_addr = top_->palette_addr;
+#endif
+    }
+
+    void clock_regions() {
+        do { while (GBUMP_SCHEDULE(_phase__act)(top_->rootp)) {} } while (GBUMP_SCHEDULE(_phase__nba)(top_->rootp));
+    }
+
+    GBUMP_TOP* top_;
+    Inputs now_, seen_;
+    bool seen_valid_ = false;
+};
 
 }  // namespace
 
@@ -97,7 +178,7 @@ enum Counter {
 };
 
 // Return codes of gbump_run (gbump.testbench.simulation.verilator.engine names them).
-enum Status { OK = 0, DEADLOCK = 1, EXTRA_COLOR = 2, STATE_PROTOCOL = 3, LAYOUT = 4 };
+enum Status { OK = 0, DEADLOCK = 1, EXTRA_COLOR = 2, STATE_PROTOCOL = 3, LAYOUT = 4, CANCELLED = 5 };
 
 // One run's inputs and outputs; the ctypes twin is in engine.py.
 struct GbumpRun {
@@ -113,26 +194,40 @@ struct GbumpRun {
     uint64_t stall_seed, input_threshold, output_threshold, watchdog;
     uint32_t* color_words;           // out: n_frags x COLOR_WORDS
     uint64_t counters[N_COUNTERS];   // out
+    // Fragments 0..frags_ready-1 of frag_words are packed: Python may pack the rest while the
+    // run goes on (gbump_feed raises it; gbump_cancel ends a run that waits). Waiting costs no cycle.
+    uint64_t frags_ready, cancelled;
+    // Colours 0..colors_done-1 of color_words are written (raised every COLOR_STEP colours), and
+    // the run has returned: Python may unpack colours while the run goes on (gbump_wait_colors).
+    uint64_t colors_done, finished;
 };
 
-extern "C" {
+namespace {
 
-// The word counts this build was made for, so that Python can check its packing.
-void gbump_layout(uint64_t* out) {
-    out[0] = STATE_WORDS; out[1] = FRAG_WORDS; out[2] = COLOR_WORDS;
-    out[3] = POWER_ENTRIES; out[4] = POWER_WORDS; out[5] = PALETTE_ENTRIES; out[6] = PALETTE_WORDS;
-    out[7] = N_COUNTERS;
+std::mutex feed_mutex;
+std::condition_variable feed_moved;
+
+const uint64_t COLOR_STEP = 4096;
+
+// Set `field` of a run and wake whoever waits on any run.
+void publish(uint64_t* field, uint64_t value) {
+    {
+        std::lock_guard<std::mutex> lock(feed_mutex);
+        __atomic_store_n(field, value, __ATOMIC_RELEASE);
+    }
+    feed_moved.notify_all();
 }
 
-// Whether the clock edges run Verilator's scheduler directly (1) or through eval() (0).
-int gbump_direct_schedule() { return direct_schedule(); }
-
-// The stall decisions of cycles 0..n-1 on one lane, so that Python can check them.
-void gbump_stalls(uint64_t seed, uint64_t lane, uint64_t threshold, uint64_t n, uint8_t* out) {
-    for (uint64_t c = 0; c < n; ++c) out[c] = stalled(seed, lane, c, threshold);
+// Fragment `row` is packed (after waiting for it), or the run was cancelled (false).
+bool packed(GbumpRun* r, uint64_t row) {
+    if (row < __atomic_load_n(&r->frags_ready, __ATOMIC_ACQUIRE)) return true;
+    std::unique_lock<std::mutex> lock(feed_mutex);
+    feed_moved.wait(lock, [&] { return row < __atomic_load_n(&r->frags_ready, __ATOMIC_ACQUIRE) || r->cancelled; });
+    return !r->cancelled;
 }
 
-int gbump_run(GbumpRun* r) {
+// The whole run; gbump_run's status.
+int run_stream(GbumpRun* r) {
     auto context = std::make_unique<VerilatedContext>();
     auto top = std::make_unique<GBUMP_TOP>(context.get());
     uint64_t* count = r->counters;
@@ -143,6 +238,7 @@ int gbump_run(GbumpRun* r) {
     top->rst = 1;
     for (int i = 0; i < 2; ++i) { top->eval(); top->clk = 1; top->eval(); top->clk = 0; }
     top->rst = 0;
+    Driver drive(top.get());
 
     uint64_t next_frag = 0, next_state = 0, next_load = 0, colors = 0, firsts_offered = 0;
     uint64_t cycle = 0, quiet = 0;
@@ -166,7 +262,7 @@ int gbump_run(GbumpRun* r) {
         // Rule 2: before a load, wait for idle (nothing offered, nothing written yet).
         if (entry < 0 && !offering && next_frag < r->n_frags && next_load < r->n_loads
                 && static_cast<uint64_t>(r->load_at[next_load]) == next_frag) {
-            evaluate(top.get());
+            drive.evaluate();
             if (top->idle) {
                 entry = 0;
                 const bool p = r->load_power[next_load] >= 0, q = r->load_palette[next_load] >= 0;
@@ -181,6 +277,7 @@ int gbump_run(GbumpRun* r) {
         } else if (entry < 0 && !offering && next_frag < r->n_frags) {
             // Rule 3: offer the next fragment unless the input pattern withholds it.
             if (stalled(r->stall_seed, INPUT_LANE, cycle, r->input_threshold)) ++count[INPUT_STALL];
+            else if (!packed(r, next_frag)) return CANCELLED;
             else { offering = true; firsts_offered += r->first[next_frag]; }
         }
         // Rule 1: one entry of each table being loaded per cycle.
@@ -189,31 +286,25 @@ int gbump_run(GbumpRun* r) {
 #if GBUMP_HAS_POWER
             const int64_t table = r->load_power[next_load];
             if (table >= 0 && entry < POWER_ENTRIES) {
-                top->power_we = 1;
-                top->power_addr = entry;
-                put(top->power_data, r->power_words + (table * POWER_ENTRIES + entry) * POWER_WORDS);
+                drive.power(r->power_words, table, entry);
             }
 #endif
 #if GBUMP_HAS_PALETTE
             const int64_t palette = r->load_palette[next_load];
             if (palette >= 0 && entry < PALETTE_ENTRIES) {
-                top->palette_we = 1;
-                top->palette_addr = entry;
-                put(top->palette_data, r->palette_words + (palette * PALETTE_ENTRIES + entry) * PALETTE_WORDS);
+                drive.palette(r->palette_words, palette, entry);
             }
 #endif
         }
         if (offering) {
-            top->GBUMP_FRAG_VALID = 1;
-            put(top->GBUMP_FRAG_PAYLOAD, r->frag_words + next_frag * FRAG_WORDS);
+            drive.frag(r->frag_words, next_frag);
         }
         // A triangle's state is offered from its first fragment's offer until taken.
         if (next_state < firsts_offered) {
             if (next_state >= r->n_states) return STATE_PROTOCOL;
-            top->GBUMP_STATE_VALID = 1;
-            put(top->GBUMP_STATE_PAYLOAD, r->state_words + next_state * STATE_WORDS);
+            drive.state(r->state_words, next_state);
         }
-        evaluate(top.get());
+        drive.evaluate();
 
         // Sample the handshakes of this cycle, then clock.
         const bool frag_moves = offering && top->GBUMP_FRAG_READY;
@@ -225,9 +316,10 @@ int gbump_run(GbumpRun* r) {
             if (colors >= r->n_frags) return EXTRA_COLOR;
             get(top->GBUMP_COLOR_PAYLOAD, r->color_words + colors * COLOR_WORDS);
             ++colors;
+            if (colors % COLOR_STEP == 0) publish(&r->colors_done, colors);
             progress = true;
         }
-        rising_edge(top.get());
+        drive.rising_edge();
         ++cycle;
 
         if (state_moves) { ++next_state; progress = true; }
@@ -244,8 +336,47 @@ int gbump_run(GbumpRun* r) {
     count[STATES_IN] = next_state;
     count[COLORS_OUT] = colors;
     top->final();
+    publish(&r->colors_done, colors);
     if (next_frag != r->n_frags) return EXTRA_COLOR;
     return next_state == r->n_states ? OK : STATE_PROTOCOL;
+}
+
+}  // namespace
+
+extern "C" {
+
+// The word counts this build was made for, so that Python can check its packing.
+void gbump_layout(uint64_t* out) {
+    out[0] = STATE_WORDS; out[1] = FRAG_WORDS; out[2] = COLOR_WORDS;
+    out[3] = POWER_ENTRIES; out[4] = POWER_WORDS; out[5] = PALETTE_ENTRIES; out[6] = PALETTE_WORDS;
+    out[7] = N_COUNTERS;
+}
+
+// Whether the clock edges run Verilator's scheduler directly (1) or through eval() (0).
+int gbump_direct_schedule() { return direct_schedule(); }
+
+// The stall decisions of cycles 0..n-1 on one lane, so that Python can check them.
+void gbump_stalls(uint64_t seed, uint64_t lane, uint64_t threshold, uint64_t n, uint8_t* out) {
+    for (uint64_t c = 0; c < n; ++c) out[c] = stalled(seed, lane, c, threshold);
+}
+
+// Fragments 0..frags_ready-1 are packed now.
+void gbump_feed(GbumpRun* r, uint64_t frags_ready) { publish(&r->frags_ready, frags_ready); }
+
+// No more fragments will be packed: a run waiting for one returns CANCELLED.
+void gbump_cancel(GbumpRun* r) { publish(&r->cancelled, 1); }
+
+// Colours written so far, once they are at least `n` or the run has returned.
+uint64_t gbump_wait_colors(GbumpRun* r, uint64_t n) {
+    std::unique_lock<std::mutex> lock(feed_mutex);
+    feed_moved.wait(lock, [&] { return r->colors_done >= n || r->finished; });
+    return r->colors_done;
+}
+
+int gbump_run(GbumpRun* r) {
+    const int status = run_stream(r);
+    publish(&r->finished, 1);
+    return status;
 }
 
 }  // extern "C"
