@@ -100,3 +100,42 @@ def test_palette_of_repeated_and_distinct_normals_as_by_whole_rows():
     assert not np.any(distinct @ _UNPERTURBED > 1 - 1e-12)
     assert np.array_equal(pal.normals, centres)
     assert np.array_equal(pal.indices.reshape(-1), encode_normals(centres, flat))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_nearest_entry_by_cells_is_the_nearest_by_every_dot_product(seed):
+    # Clustered and spread normals, both hemispheres, grazing ones, and points halfway between two
+    # entries (exact ties), against palettes with repeated entries (as padding makes them).
+    from gbump.model.spec.palette import _SAFE_LEAD, _nearest_by_cells
+
+    rng = np.random.default_rng(seed)
+    centres = rng.normal(size=(40, 3)) * [1, 1, 3]
+    centres = np.vstack([centres, centres[:3]])
+    centres /= np.linalg.norm(centres, axis=1, keepdims=True)
+    points = np.vstack([rng.normal(size=(20000, 3)) * [0.2, 0.2, 1], rng.normal(size=(5000, 3)),
+                        rng.normal(size=(2000, 3)) * [1, 1, 1e-3],
+                        centres[rng.integers(0, 43, 3000)] + centres[rng.integers(0, 43, 3000)]])
+    points = points[np.linalg.norm(points, axis=1) > 1e-6]
+    points /= np.linalg.norm(points, axis=1, keepdims=True)
+    best, lead = _nearest_by_cells(centres, points)
+    dots = points @ centres.T
+    order = np.sort(dots, axis=1)
+    true_lead = order[:, -1] - order[:, -2]
+    safe = lead > _SAFE_LEAD
+    assert np.array_equal(best[safe], np.argmax(dots, axis=1)[safe])
+    # A lead is never overstated beyond rounding, and only near-ties are left to the full search.
+    assert np.all(true_lead[safe] > _SAFE_LEAD - 1e-12)
+    assert np.all(lead[~safe] <= _SAFE_LEAD) and np.all(true_lead[~safe] <= 2 * _SAFE_LEAD + 1e-12)
+    assert 0 < np.count_nonzero(~safe) < len(points) // 5
+
+
+def test_the_row_order_is_the_lexical_order():
+    from gbump.model.spec.palette import _row_order
+
+    rng = np.random.default_rng(3)
+    b = 10 ** 9
+    rows = np.unique(np.vstack([rng.integers(-b, b + 1, (5000, 3)), rng.integers(-2, 3, (200, 3)),
+                                [[b, b, b], [-b, -b, -b], [b, -b, 0], [b, -b, 1]]]), axis=0)
+    rows = rows[rng.permutation(len(rows))]
+    assert np.array_equal(_row_order(rows), np.lexsort(rows.T[::-1]))
+    assert np.array_equal(_row_order(rows * 3), np.lexsort((rows * 3).T[::-1]))   # beyond ±1e9

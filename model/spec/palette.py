@@ -73,7 +73,7 @@ def build_palette(cfg: EngineConfig, normal_map, iterations: int = 24, seed: int
     steps = np.rint(flat * 1e9).astype(np.int64)
     first, group, _ = _groups(steps.view(np.uint64))
     weights = np.bincount(group, weights=counts, minlength=len(first)).astype(np.int64)
-    order = np.lexsort(steps[first].T[::-1])   # np.unique's order: by x, then y, then z
+    order = _row_order(steps[first])   # np.unique's order: by x, then y, then z
     # A member's own rounding, whose zeros keep their sign (np.unique keeps one member's row).
     distinct = np.round(flat[first[order]], 9)
     weights = weights[order]
@@ -107,26 +107,108 @@ def build_palette(cfg: EngineConfig, normal_map, iterations: int = 24, seed: int
 _SAFE_LEAD = 1e-8
 
 
-def _encode_groups(palette_normals, flat, first, group, chunk: int = 1 << 14):
+def _encode_groups(palette_normals, flat, first, group):
     """``encode_normals(palette_normals, flat)``, evaluated once per group of normals that round
     alike where one entry leads the group's first normal by more than any member can differ;
     the other groups' normals are encoded one by one."""
-    centres = np.asarray(palette_normals, dtype=np.float64).T
-    best = np.empty(len(first), np.int64)
-    lead = np.full(len(first), np.inf)
-    for start in range(0, len(first), chunk):
-        dots = flat[first[start:start + chunk]] @ centres
-        rows = np.arange(len(dots))
-        best[start:start + chunk] = top = np.argmax(dots, axis=1)
-        if dots.shape[1] > 1:
-            value = dots[rows, top]
-            dots[rows, top] = -np.inf
-            lead[start:start + chunk] = value - dots.max(axis=1)
+    best, lead = _nearest_by_cells(np.asarray(palette_normals, dtype=np.float64), flat[first])
     index = best.take(group)
     close = np.flatnonzero((lead <= _SAFE_LEAD).take(group))
     if len(close):
         index[close] = encode_normals(palette_normals, flat[close])
     return index
+
+
+# The cells of the nearest-entry search: a grid of the (x, y) plane per sign of z, with about
+# this many points a cell (fewer cells cost less to set up, smaller ones have fewer candidates).
+_CELL_POINTS = 16
+# Entries that trail a cell's best by more than this (beyond the cell's own spread) are left out
+# of its candidates; any lead found within the candidates larger than _SAFE_LEAD is then a lead
+# over every entry.
+_CELL_MARGIN = 2 * _SAFE_LEAD
+_CELL_CHUNK = 1 << 18
+
+
+def _nearest_by_cells(centres, points):
+    """Per unit ``point``: the entry of ``centres`` (P, 3) with the largest dot product, and
+    its lead over the next entry (inf where no other entry comes within ``_CELL_MARGIN``).
+
+    Each point n lies in a cell of nearby points, one of which, m, stands for
+    it, within the cell's spread r ≥ |n − m|. With b m's best entry, any entry
+    c gives ``n·b − n·c = m·(b − c) + (n − m)·(b − c) ≥ m·(b − c) − r·|b − c|``:
+    an entry with ``m·(b − c) > r·|b − c| + _CELL_MARGIN`` trails n's best by
+    more than the margin at every point of the cell. The others are the
+    cell's candidates, a few entries where a palette has hundreds, and only
+    those are weighed per point.
+    """
+    g = int(np.clip(np.sqrt(len(points) / (2 * _CELL_POINTS)), 1, 2048))
+    ix = np.clip(((points[:, 0] + 1.0) * (g / 2)).astype(np.intp), 0, g - 1)
+    iy = np.clip(((points[:, 1] + 1.0) * (g / 2)).astype(np.intp), 0, g - 1)
+    cell = (ix * g + iy) * 2 + (points[:, 2] < 0)
+    member = np.zeros(2 * g * g, np.intp)
+    member[cell] = np.arange(len(points))                 # some member of each cell stands for it
+    occupied = np.flatnonzero(np.bincount(cell, minlength=2 * g * g))
+    number = np.zeros(2 * g * g, np.intp)
+    number[occupied] = np.arange(len(occupied))
+    of = number.take(cell)
+    stand = points[member[occupied]]
+    spread = np.zeros(len(occupied))
+    np.maximum.at(spread, of, np.linalg.norm(points - stand.take(of, axis=0), axis=1))
+    gram = centres @ centres.T
+    square = np.diag(gram)
+    # |b − c| between every two entries (rounding is far inside the margin).
+    apart = np.sqrt(np.maximum(square[:, None] + square[None, :] - 2 * gram, 0.0))
+    candidate = np.empty((len(occupied), len(centres)), bool)
+    step = max(_CELL_CHUNK // len(centres), 1)
+    for a in range(0, len(occupied), step):
+        dots = stand[a:a + step] @ centres.T
+        top = np.argmax(dots, axis=1)
+        behind = dots[np.arange(len(dots)), top][:, None] - dots
+        candidate[a:a + len(dots)] = behind <= spread[a:a + step, None] * apart[top] + _CELL_MARGIN
+    count = candidate.sum(axis=1)
+    best = np.empty(len(points), np.intp)
+    lead = np.full(len(points), np.inf)
+    # The points in order of their cell's candidate count (a radix sort of small integers).
+    by_count = np.argsort(count.astype(np.uint16).take(of), kind="stable")
+    ends = np.cumsum(np.bincount(count, weights=np.bincount(of, minlength=len(occupied))).astype(np.intp))
+    slot = np.zeros(len(occupied), np.intp)
+    for k in np.flatnonzero(np.diff(np.concatenate([[0], ends]))):
+        cells = np.flatnonzero(count == k)
+        table = np.nonzero(candidate[cells])[1].reshape(len(cells), k)   # each cell's, in entry order
+        slot[cells] = np.arange(len(cells))
+        start = ends[k - 1] if k else 0
+        for a in range(start, ends[k], _CELL_CHUNK):
+            rows = by_count[a:min(a + _CELL_CHUNK, ends[k])]
+            entries = table[slot.take(of.take(rows))]
+            if k == 1:
+                best[rows] = entries[:, 0]
+                continue
+            dots = np.einsum("nj,nkj->nk", points[rows], centres[entries])
+            top = np.argmax(dots, axis=1)
+            at = np.arange(len(rows))
+            best[rows] = entries[at, top]
+            value = dots[at, top]
+            dots[at, top] = -np.inf
+            lead[rows] = value - dots.max(axis=1)
+    return best, lead
+
+
+def _row_order(steps):
+    """``np.lexsort(steps.T[::-1])`` of distinct rows of integer steps in [-1e9, 1e9]: x and y
+    make one int64 key, sorted at once; only rows whose x and y tie are ordered by z."""
+    b = 10 ** 9
+    if len(steps) < 2 or np.abs(steps).max() > b:
+        return np.lexsort(steps.T[::-1])
+    key = (steps[:, 0] + b) * (2 * b + 1) + (steps[:, 1] + b)   # < (2b + 1)², inside int64
+    order = np.argsort(key)
+    ordered = key[order]
+    tie = np.flatnonzero(ordered[1:] == ordered[:-1])
+    if len(tie):
+        # The rows are distinct, so any order by (x, y, z) is the one order.
+        runs = np.union1d(tie, tie + 1)
+        within = order[runs]
+        order[runs] = within[np.lexsort((steps[within, 2], ordered[runs]))]
+    return order
 
 
 def _groups(rows, salt: int = 0):
@@ -145,12 +227,15 @@ def _groups(rows, salt: int = 0):
     key ^= (key >> np.uint64(29)) ^ (bits[:, 1] * np.uint64(0xBF58476D1CE4E5B9))
     key ^= (key >> np.uint64(31)) ^ (bits[:, 2] * np.uint64(0x94D049BB133111EB))
     key ^= key >> np.uint64(32)
-    slots = 1 << max(n - 1, 1).bit_length()
+    # Twice as many slots as rows: fewer rows collide, and fewer go round again.
+    slots = 2 << max(n - 1, 1).bit_length()
     slot = (key & np.uint64(slots - 1)).astype(np.intp)
     owner = np.zeros(slots, np.intp)
     owner[slot] = np.arange(n)
     rep = owner.take(slot)
-    alike = np.all(bits.take(rep, axis=0) == bits, axis=1)
+    alike = bits[:, 0].take(rep) == bits[:, 0]
+    for column in range(1, bits.shape[1]):
+        alike &= bits[:, column].take(rep) == bits[:, column]
     first = np.flatnonzero(alike & (rep == np.arange(n)))
     number = np.zeros(n, np.int64)
     number[first] = np.arange(len(first))
