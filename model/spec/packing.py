@@ -89,11 +89,16 @@ def get_bits(words, offset: int, width: int, signed: bool = False) -> np.ndarray
     """Bits ``offset``.. (``width`` of them, at most 63) of each row of ``words`` as int64,
     sign-extended if ``signed``."""
     words = np.asarray(words, dtype=np.uint64)
-    bits = np.zeros(len(words), dtype=np.uint64)
+    bits = None
     for word in range(offset // 32, (offset + width - 1) // 32 + 1):
         shift = word * 32 - offset
-        bits |= words[:, word] << np.uint64(shift) if shift >= 0 else words[:, word] >> np.uint64(-shift)
-    value = (bits & np.uint64((1 << width) - 1)).astype(np.int64)
+        part = words[:, word] << np.uint64(shift) if shift >= 0 else words[:, word] >> np.uint64(-shift)
+        if bits is None:
+            bits = part   # a new array: the shift copies
+        else:
+            bits |= part
+    bits &= np.uint64((1 << width) - 1)
+    value = bits.view(np.int64)   # at most 63 bits: the same value, without a copy
     if signed:
         value = np.where(value >> (width - 1), value - (1 << width), value)
     return value

@@ -46,7 +46,10 @@ class PackedStream:
     def colors_from(self, words) -> np.ndarray:
         """(N, 3) uint16 colours from the colour payload words."""
         columns = unpack("color", self.cfg, words)
-        return np.stack([columns[name] for name in ("r", "g", "b")], axis=1).astype(np.uint16)
+        colors = np.empty((len(columns["r"]), 3), dtype=np.uint16)
+        for channel, name in enumerate(("r", "g", "b")):
+            colors[:, channel] = columns[name]
+        return colors
 
     def colors_from_ints(self, payloads) -> np.ndarray:
         """(N, 3) uint16 colours from colour payloads as integers (what a simulator's port gives)."""
