@@ -67,7 +67,9 @@ def render_visible(prepared, size, skip: bool = False, progress=None, keep: bool
     start = time.perf_counter()
     scan = scan_frame(prepared, size)
     start = add_time(timings, "geometry", start)
-    zbuf, owner, per_source, steps, batches = _last_writers(scan, progress)
+    # The colour DDA's set-up is made here while the pool rasterizes.
+    zbuf, owner, per_source, steps, batches, dda = _last_writers(
+        scan, progress, lambda: dda_setup(cfg, scan.setup, scan.corner_colors))
     used = np.flatnonzero(per_source)
     rank = np.cumsum(per_source > 0) - 1
     stats = dict(scan.stats)
@@ -78,7 +80,6 @@ def render_visible(prepared, size, skip: bool = False, progress=None, keep: bool
         "dda_max_steps": steps,
     })
     start = add_time(timings, "raster", start)
-    dda = dda_setup(cfg, scan.setup, scan.corner_colors)
     background = unorm_code(prepared.scene.background, cfg.color_max).astype(np.uint16)
     width, height = size
     image = np.empty((width * height, 3), np.uint16)
@@ -130,10 +131,11 @@ def render_visible(prepared, size, skip: bool = False, progress=None, keep: bool
     return RenderResult("fixed", scan.size, image, None, None, colors, background, cfg.color_max, stats, timings, xy)
 
 
-def _last_writers(scan, progress):
+def _last_writers(scan, progress, meanwhile):
     """One pass over the batches: depth buffer, last writer (piece, -1 for none) of each pixel,
-    stream fragments per input triangle, the colour DDA's longest walk, and each batch's
-    spans (what the shown fragments are made from).
+    stream fragments per input triangle, the colour DDA's longest walk, each batch's
+    spans (what the shown fragments are made from), and what ``meanwhile()`` returns,
+    called on this thread while the pool rasterizes.
 
     The frame's rows are cut into one band per thread of the pool (``row_bands``), each
     rasterized on its own: a pixel's early test sees only that pixel's fragments, so
@@ -161,9 +163,11 @@ def _last_writers(scan, progress):
             batches += _parts(spans)
         return per_source, steps, batches
 
-    done = list(workers.pool().map(band, range(len(bands)))) if len(bands) > 1 else [band(0)]
+    running = [workers.pool().submit(band, k) for k in range(len(bands))] if len(bands) > 1 else []
+    extra = meanwhile()
+    done = [job.result() for job in running] if running else [band(0)]
     per_source = sum(d[0] for d in done)
-    return zbuf, owner, per_source, max(d[1] for d in done), [b for d in done for b in d[2]]
+    return zbuf, owner, per_source, max(d[1] for d in done), [b for d in done for b in d[2]], extra
 
 
 def _band_progress(progress, count):

@@ -150,7 +150,7 @@ def cull_frame_lights(frame, stream: FragmentStream, used=None):
     if used is None:
         used = _stream_sources(frame)
     objects = prepared.geometry.triangle_object[used]
-    maps = {int(k): map_cones(prepared, int(k)) for k in np.unique(objects)}
+    maps = {int(k): map_cones(prepared, int(k)) for k in np.flatnonzero(np.bincount(objects))}   # the objects, in order
     test = np.flatnonzero(_candidates(cfg, stream.triangles, objects, maps))
     cos = np.ones(len(test))
     length = np.zeros(len(test))
