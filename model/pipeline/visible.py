@@ -46,8 +46,10 @@ from gbump.model.spec.records import FragmentStream, fragment_dtype
 __all__ = ["render_visible"]
 
 # Candidate pixels shaded at once: each thread's working set (a few hundred bytes a
-# fragment) stays small, and even a 1024² frame is shared by the pool's threads.
-_SHADE_PIXELS = 1 << 18
+# fragment, a few MB a part) is reused from part to part instead of being fresh memory,
+# whose first touch costs a page fault a page (a process's first frame showed 40 % fewer
+# faults than with parts eight times larger), and the parts share the pool's threads evenly.
+_SHADE_PIXELS = 1 << 15
 
 
 
@@ -90,7 +92,7 @@ def render_visible(prepared, size, skip: bool = False, progress=None, keep: bool
     ready = Future()
 
     def shade(batch):
-        return _shade(scan, ready, rank, len(used), dda, stage, image, owner, zbuf, batch, keep)
+        return _shade(scan, ready, rank, dda, stage, image, owner, zbuf, batch, keep)
 
     parallel = len(batches) > 1 and workers.jobs() > 1
     running = [workers.pool().submit(shade, batch) for batch in batches] if parallel else []
@@ -108,7 +110,10 @@ def render_visible(prepared, size, skip: bool = False, progress=None, keep: bool
     _share(timings, time.perf_counter() - start, made, parts)
     del batches, owner, zbuf
     counts = (per_source[used], np.zeros(len(used), np.int64))
-    shaded = (sum((p[2] for p in parts), np.zeros(len(used), np.int64)), counts[1])
+    per_triangle = np.zeros(len(used), np.int64)
+    for low, part_counts in (p[2] for p in parts):
+        per_triangle[low:low + len(part_counts)] += part_counts
+    shaded = (per_triangle, counts[1])
     stats["shaded"] = int(shaded[0].sum())
     colors = np.concatenate([np.zeros((0, 3), np.uint16)] + [p[0] for p in parts])
     pix = np.concatenate([np.zeros(0, np.int64)] + [p[1] for p in parts])
@@ -194,11 +199,12 @@ def _parts(spans):
     return [Spans(*(getattr(spans, f)[a:b] for f in ("piece", "y", "x0", "x1"))) for a, b in zip(bounds[:-1], bounds[1:])]
 
 
-def _shade(scan, ready, rank, triangles, dda, stage, image, owner, zbuf, batch, kept):
+def _shade(scan, ready, rank, dda, stage, image, owner, zbuf, batch, kept):
     """Colours, pixels and pieces (``kept``; else empty), shaded fragments per stream
-    triangle and (stream, fragment) seconds of one batch's visible fragments, whose
+    triangle (the first of the part's triangles and the counts from there on) and
+    (stream, fragment) seconds of one batch's visible fragments, whose
     colours are written into ``image``. ``ready`` is the future of the stream's triangle
-    records, waited for once the part's own records are made; ``triangles`` their count."""
+    records, waited for once the part's own records are made."""
     start = time.perf_counter()
     width = scan.size[0]
     spans = batch
@@ -225,7 +231,8 @@ def _shade(scan, ready, rank, triangles, dda, stage, image, owner, zbuf, batch, 
     part = FragmentStream(stream.cfg, stream.triangles[low:high], frag, stream.power_tables, stream.palette)
     colors = stage(part)
     image[pix] = colors
-    shaded = np.bincount(triangle, minlength=triangles)
+    # Only the part's own run of triangles: a frame has thousands of parts.
+    shaded = (low, np.bincount(triangle - low, minlength=high - low))
     if not kept:
         # New empty arrays: a slice would keep the part's colours and pixels alive (14 bytes a fragment).
         colors, pix, piece = np.zeros((0, 3), colors.dtype), np.zeros(0, pix.dtype), np.zeros(0, piece.dtype)
