@@ -13,8 +13,8 @@ float on the CPU — through moderngl/EGL. In one run, on ``bench-torus``:
   ``--frames``), and its stages;
 - the whole ``gbump render`` process (median of three, after one that fills
   the asset, bound and bytecode caches), start-up and imports included;
-- ``gbump cosim`` at the same size as a whole process: fragment-light cycles
-  per second end to end, first with the model's stream cached from an
+- ``gbump cosim`` at the same size as a whole process (median of three):
+  fragment-light cycles per second end to end, first with the model's stream cached from an
   earlier run (the repeated co-simulation) and the RTL's share of it;
 - the peak resident memory of ``gbump render`` at each ``--memory`` size.
 
