@@ -113,3 +113,21 @@ def test_a_peer_that_cannot_run_says_why(tmp_path):
     peer.write_text("raise SystemExit('ModuleNotFoundError: No module named moderngl')\n")
     reason = peer_comparison(32, 1, peer)["skipped"]
     assert reason.startswith("ModuleNotFoundError: No module named moderngl") and "'peer' extra" in reason
+
+
+def test_the_render_bench_times_palette_builds_and_names_a_bad_pattern():
+    import subprocess
+    import sys
+
+    from gbump.testbench.bench.render import table, time_palettes
+
+    palettes = time_palettes(["sphere-caps", "mexican-hat"], side=64)
+    assert set(palettes) == {"sphere-caps", "mexican-hat"}
+    assert all(p["seconds"] > 0 and 0 < p["distinct_normals"] <= 64 * 64 for p in palettes.values())
+    lines = table({"size": 64, "model": {"frame_ms": 1.0, "stages_ms": {}, "fragments": 1, "shaded": 1,
+                                         "triangles_drawn": 1, "triangles": 1},
+                   "process": {"process_s": 1.0}, "memory": {}, "palette": palettes, "peer": {"skipped": "x"}})
+    assert any("palette build, mexican-hat 64²" in line for line in lines)
+    done = subprocess.run([sys.executable, "-m", "gbump", "bench", "render", "--palette", "waves"],
+                          capture_output=True, text=True)
+    assert done.returncode == 2 and "pattern must be one of" in done.stderr and "'waves'" in done.stderr

@@ -44,6 +44,16 @@ def _cosim(p):
     p.add_argument("--small", type=parse_size, default=(48, 48), metavar="WxH", help="the frame both engines run")
 
 
+def _patterns(text):
+    from gbump.model.scene.heightfield import PATTERNS
+    patterns = [v.strip() for v in text.split(",") if v.strip()]
+    made = [p for p in PATTERNS if p not in ("image", "cylinder")]
+    bad = [p for p in patterns if p not in made]
+    if bad:
+        raise argparse.ArgumentTypeError(f"pattern must be one of {', '.join(made)}, not {bad[0]!r}")
+    return patterns
+
+
 def _sizes(text):
     sizes = [parse_size(f"{v}x{v}")[0] for v in text.split(",") if v.strip()]
     if not sizes:
@@ -57,6 +67,8 @@ def _render(p):
     p.add_argument("--memory", type=_sizes, default=[1024, 4096, 8192], metavar="SIZES",
                    help="frame sizes whose peak memory is measured (default 1024,4096,8192)")
     p.add_argument("--no-cosim", action="store_true", help="leave out the co-simulation")
+    p.add_argument("--palette", type=_patterns, default=["sphere-caps"], metavar="PATTERNS",
+                   help="bump patterns whose 4096² palette build is timed (default sphere-caps; none: '')")
     p.add_argument("--peer", type=Path, metavar="FILE",
                    help="the llvmpipe peer script (default: $GBUMP_PEER, or shared/peers/ above the checkout)")
 

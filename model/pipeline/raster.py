@@ -28,8 +28,8 @@ import numpy as np
 from gbump.model.pipeline.clipping import clip_triangles
 from gbump.model.config import EngineConfig
 
-__all__ = ["Setup", "Spans", "Fragments", "setup_triangles", "depth_buffer", "raster_batches", "rasterize",
-           "row_bands", "coverage", "span_bounds", "window_coords"]
+__all__ = ["Setup", "Spans", "Fragments", "setup_triangles", "join_setups", "depth_buffer", "raster_batches",
+           "rasterize", "row_bands", "coverage", "span_bounds", "window_coords"]
 
 _BATCH_AREA = 1 << 21  # candidate pixels per rasterization pass
 
@@ -136,6 +136,15 @@ def setup_triangles(cfg: EngineConfig, clip, triangles, cull, size, stats) -> Se
         weights, x, y, z, w = weights[rows, swap], x[rows, swap], y[rows, swap], z[rows, swap], w[rows, swap]
         area = np.abs(area)
     return _edges(source, weights, clipped, x, y, z, w, area, size, scale)
+
+
+def join_setups(parts: list[Setup]) -> Setup:
+    """The pieces of several set-ups of consecutive runs of triangles, in order, as one."""
+    if len(parts) == 1:
+        return parts[0]
+    arrays = {f.name: np.concatenate([getattr(p, f.name) for p in parts])
+              for f in dataclasses.fields(Setup) if f.name != "half"}
+    return Setup(**arrays, half=parts[0].half)
 
 
 def _count_sources(source, mask, other):

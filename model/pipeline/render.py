@@ -34,7 +34,7 @@ from gbump.model.skip.frame import cull_frame_lights, frame_skip_report
 from gbump.model.pipeline.geometry import vertex_colors
 from gbump.model.pipeline.interpolate import linear_attribute, perspective_attribute, span_edges
 from gbump.model.pipeline.prepare import PreparedScene, prepare_scene
-from gbump.model.pipeline.raster import Fragments, Setup, Spans, rasterize, setup_triangles
+from gbump.model.pipeline.raster import Fragments, Setup, Spans, join_setups, rasterize, setup_triangles
 from gbump.model.pipeline.stream import (drawn_sources, fixed_fragments, fixed_triangles, float_fragments,
                                          float_triangles, fragment_parts, run_starts, triangle_numbers)
 from gbump.model.spec.records import FloatFragmentStream, FragmentStream
@@ -46,6 +46,7 @@ __all__ = ["MODES", "Frame", "Scan", "RenderResult", "render_scene", "scan_frame
 MODES = ("fixed", "float", "ideal")
 
 _PARALLEL_FRAGMENTS = 1 << 17
+_PARALLEL_TRIANGLES = 1 << 13   # a run of triangles worth setting up on a thread of its own
 
 
 @dataclass
@@ -193,8 +194,22 @@ def scan_frame(prepared: PreparedScene, size) -> Scan:
     candidates = np.flatnonzero(~zero_area)
     cull = np.array([obj.cull for obj in geo.objects], bool)[geo.triangle_object[candidates]]
     stats = {"triangles": len(geo.triangles), "zero_area": int(np.count_nonzero(zero_area))}
-    setup = setup_triangles(cfg, clip, geo.triangles[candidates], cull, size, stats)
-    setup.source = candidates[setup.source]
+
+    def part(rows):
+        # Each triangle is set up on its own: runs of them can be set up apart, their
+        # pieces joined in order, their counts added.
+        counts = {}
+        piece = setup_triangles(cfg, clip, geo.triangles[candidates[rows]], cull[rows], size, counts)
+        piece.source = candidates[rows][piece.source]
+        return piece, counts
+
+    count = min(workers.jobs(), max(len(candidates) // _PARALLEL_TRIANGLES, 1))
+    runs = np.array_split(np.arange(len(candidates)), count)
+    done = list(workers.pool().map(part, runs)) if len(runs) > 1 else [part(runs[0])]
+    setup = join_setups([piece for piece, _ in done])
+    for _, counts in done:
+        for key, value in counts.items():
+            stats[key] = stats.get(key, 0) + value
     corners = geo.triangles[setup.source]
     corner_uv = _piece_corners(setup, geo.uvs[corners])
     corner_colors = _piece_corners(setup, colors[corners])

@@ -1,6 +1,7 @@
 """Speed of whole frames against Mesa llvmpipe, co-verification's rate and peak memory, in one run.
 
-    gbump bench render [--size 1024] [--frames 5] [--memory 1024,4096,8192] [--no-cosim] [--peer FILE] [--json]
+    gbump bench render [--size 1024] [--frames 5] [--memory 1024,4096,8192] [--no-cosim] [--palette PATTERNS]
+                       [--peer FILE] [--json]
 
 The peer (``shared/peers/llvmpipe_torus.py``) renders the same kind of frame —
 the 40,000-triangle torus, sphere-cap map, 4 distant lights, per-pixel in
@@ -16,7 +17,10 @@ float on the CPU — through moderngl/EGL. In one run, on ``bench-torus``:
 - ``gbump cosim`` at the same size as a whole process (median of three):
   fragment-light cycles per second end to end, first with the model's stream cached from an
   earlier run (the repeated co-simulation) and the RTL's share of it;
-- the peak resident memory of ``gbump render`` at each ``--memory`` size.
+- the peak resident memory of ``gbump render`` at each ``--memory`` size;
+- the palette build of a 4096² bump map of each ``--palette`` pattern
+  (default sphere-caps, the benchmark's map; mexican-hat has a distinct
+  normal at nearly every texel).
 
 Without moderngl or EGL the peer is left out with the reason, and the
 ratios with it.
@@ -34,7 +38,9 @@ import tempfile
 import time
 from pathlib import Path
 
-GOALS = {"frame": 3.0, "process": 6.0, "cosim_cycles_per_s": 2e6, "peak_8192_bytes": 4e9}
+import numpy as np
+
+GOALS = {"frame": 3.0, "process": 6.0, "cosim_cycles_per_s": 2e6, "peak_8192_bytes": 4e9, "palette_4096_s": 5.0}
 STAGES = ("geometry", "raster", "stream", "fragment", "compose")
 
 
@@ -170,12 +176,31 @@ def peak_memory(sizes):
     return out
 
 
-def measure(size: int, frames: int, peer: Path, memory_sizes, cosim: bool = True) -> dict:
+def time_palettes(patterns, side: int = 4096):
+    """Seconds of ``build_palette`` (the default engine's) of a ``side``² map of each pattern, with
+    the map's distinct normals; the map itself is made before the clock starts."""
+    from gbump.model.config import EngineConfig
+    from gbump.model.scene.heightfield import height_field, normals_from_heights
+    from gbump.model.spec.palette import _groups, build_palette
+
+    out = {}
+    for pattern in patterns:
+        normals = normals_from_heights(height_field(pattern, side, side, {}, "bump"))
+        distinct = len(_groups(np.ascontiguousarray(normals.reshape(-1, 3)).view(np.uint64))[0])
+        start = time.perf_counter()
+        build_palette(EngineConfig(), normals)
+        out[pattern] = {"seconds": time.perf_counter() - start, "side": side, "distinct_normals": distinct}
+    return out
+
+
+def measure(size: int, frames: int, peer: Path, memory_sizes, cosim: bool = True,
+            palettes=("sphere-caps",)) -> dict:
     before, note = run_peer(peer, size)
     report = {"size": size, "goals": GOALS, "model": time_model(size, frames), "process": time_process(size)}
     if cosim:
         report["cosim"] = time_cosim(size)
     report["memory"] = peak_memory(memory_sizes)
+    report["palette"] = time_palettes(palettes)
     after = run_peer(peer, size)[0] if before is not None else None
     if before is None:
         report["peer"] = {"skipped": note}
@@ -191,8 +216,9 @@ def measure(size: int, frames: int, peer: Path, memory_sizes, cosim: bool = True
 
 def run(args) -> int:
     """``gbump bench render``: ``args.size``, ``frames``, ``peer`` (None: :func:`default_peer`), ``memory``,
-    ``no_cosim``, ``json``."""
-    report = measure(args.size, args.frames, args.peer or default_peer(), args.memory, not args.no_cosim)
+    ``no_cosim``, ``palette``, ``json``."""
+    report = measure(args.size, args.frames, args.peer or default_peer(), args.memory, not args.no_cosim,
+                     args.palette)
     print(json.dumps(report, indent=2) if args.json else "\n".join(table(report)))
     return 0
 
@@ -229,5 +255,9 @@ def table(report) -> list[str]:
         goal = f"< {GOALS['peak_8192_bytes'] / 1e9:g} GB" if n == "8192" else ""
         lines.append(f"| peak memory, `gbump render` {n}² ({entry['seconds']:.1f} s) | "
                      f"{entry['peak_bytes'] / 1e9:.2f} GB | {goal} |")
+    for pattern, entry in report.get("palette", {}).items():
+        goal = f"≤ {GOALS['palette_4096_s']:g} s" if entry["side"] == 4096 else ""
+        lines.append(f"| palette build, {pattern} {entry['side']}² ({entry['distinct_normals']:,} distinct normals) | "
+                     f"{entry['seconds']:.2f} s | {goal} |")
     return lines
 
