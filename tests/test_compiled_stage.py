@@ -57,7 +57,7 @@ def test_counts_and_a_missing_compiler_take_the_numpy_stage(monkeypatch, tmp_pat
     expected = fragment_stage_fixed(stream, expected_stats)
     assert np.array_equal(fragment_stage_compiled(stream, stats), expected) and stats == expected_stats
     monkeypatch.setenv("CC", str(tmp_path / "no-such-compiler"))
-    monkeypatch.setattr(compiled, "_state", {"library": None, "tried": False})
+    monkeypatch.setattr(compiled, "_KERNEL", compiled.Kernel(compiled.SOURCE, "gbump_stage", compiled._Stage))
     assert not kernel_available()
     assert np.array_equal(fragment_stage_compiled(stream), expected)
 

@@ -1,5 +1,5 @@
 """A fresh, non-editable install carries its data files (scenes, the teapot, the engines' descriptions, the
-compiled stage's source) and finds them."""
+compiled kernels' sources) and finds them."""
 
 import os
 import shutil
@@ -29,7 +29,8 @@ for figure in FIGURES:
         _scene(panel.scene)
 from gbump.model.engines import ENGINES
 from gbump.model.spec.compiled_stage import SOURCE
-assert SOURCE.is_file(), SOURCE
+from gbump.model.pipeline.compiled_spans import SOURCE as SPANS
+assert SOURCE.is_file() and SPANS.is_file(), (SOURCE, SPANS)
 patches, vertices = teapot_control_points()
 print(" ".join(BUILTIN_SCENES), patches.shape[0], vertices.shape[0], len(ENGINES))
 """

@@ -13,7 +13,8 @@ import numpy as np
 
 from gbump.model.pipeline.raster import Fragments, Setup, Spans
 
-__all__ = ["span_edges", "linear_attribute", "perspective_attribute"]
+__all__ = ["span_edges", "linear_spans", "linear_attribute", "perspective_spans", "perspective_attribute",
+           "divided"]
 
 
 def span_edges(setup: Setup, spans: Spans):
@@ -36,14 +37,30 @@ def _expand(frags: Fragments, spans: Spans, start, step):
     return out
 
 
-def linear_attribute(setup: Setup, spans: Spans, frags: Fragments, corner_values, edges=None):
-    """Σ_k λ_k · value_k (N, C), λ the window-space barycentrics; ``corner_values`` (S, 3, C)."""
+def linear_spans(setup: Setup, spans: Spans, corner_values, edges=None):
+    """The screen-linear attribute's value (R, C) at each span's first pixel centre and its step
+    (R, C) per pixel along x; ``corner_values`` (S, 3, C)."""
     f0, df = edges if edges is not None else span_edges(setup, spans)
     values = corner_values[spans.piece]
     area = setup.area[spans.piece].astype(np.float64)[:, None]
-    start = np.einsum("rk,rkc->rc", f0, values) / area
-    step = np.einsum("rk,rkc->rc", df, values) / area
-    return _expand(frags, spans, start, step).T
+    return np.einsum("rk,rkc->rc", f0, values) / area, np.einsum("rk,rkc->rc", df, values) / area
+
+
+def linear_attribute(setup: Setup, spans: Spans, frags: Fragments, corner_values, edges=None):
+    """Σ_k λ_k · value_k (N, C), λ the window-space barycentrics; ``corner_values`` (S, 3, C)."""
+    return _expand(frags, spans, *linear_spans(setup, spans, corner_values, edges)).T
+
+
+def perspective_spans(setup: Setup, spans: Spans, corner_values, edges=None):
+    """``(start, step, divide)``: per span (R, C'), what :func:`perspective_attribute` expands
+    along x; with ``divide`` the last column is the denominator the others are divided by,
+    without it (equal w at every corner) the columns are the screen-linear values."""
+    if np.all(setup.w == setup.w[:, :1]):
+        return (*linear_spans(setup, spans, corner_values, edges), False)
+    f0, df = edges if edges is not None else span_edges(setup, spans)
+    inv_w = 1.0 / setup.w[spans.piece]
+    values = np.concatenate([corner_values[spans.piece], np.ones((len(spans.piece), 3, 1))], axis=2)
+    return np.einsum("rk,rkc->rc", f0 * inv_w, values), np.einsum("rk,rkc->rc", df * inv_w, values), True
 
 
 def perspective_attribute(setup: Setup, spans: Spans, frags: Fragments, corner_values, edges=None):
@@ -53,12 +70,10 @@ def perspective_attribute(setup: Setup, spans: Spans, frags: Fragments, corner_v
     triangle in eye space, at the pixel centre. Where every piece has equal
     w at its corners (orthographic views) that is the screen-linear value.
     """
-    if np.all(setup.w == setup.w[:, :1]):
-        return linear_attribute(setup, spans, frags, corner_values, edges)
-    f0, df = edges if edges is not None else span_edges(setup, spans)
-    inv_w = 1.0 / setup.w[spans.piece]
-    values = np.concatenate([corner_values[spans.piece], np.ones((len(spans.piece), 3, 1))], axis=2)
-    start = np.einsum("rk,rkc->rc", f0 * inv_w, values)
-    step = np.einsum("rk,rkc->rc", df * inv_w, values)
-    out = _expand(frags, spans, start, step)
-    return (out[:-1] / out[-1]).T
+    start, step, divide = perspective_spans(setup, spans, corner_values, edges)
+    return divided(_expand(frags, spans, start, step), divide)
+
+
+def divided(out, divide: bool):
+    """(N, C) from the expanded (C', N) of :func:`perspective_spans`."""
+    return (out[:-1] / out[-1]).T if divide else out.T

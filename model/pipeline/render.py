@@ -230,11 +230,13 @@ def _piece_corners(setup: Setup, values):
     return out
 
 
-def frame_part(scan: Scan, spans: Spans, frags: Fragments, stats=None, timings=None) -> Frame:
-    """The :class:`Frame` of some of a scan's fragments (``frags.row`` indexes ``spans``)."""
-    edges = span_edges(scan.setup, spans)
+def frame_part(scan: Scan, spans: Spans, frags: Fragments, stats=None, timings=None, uv=None, edges=None) -> Frame:
+    """The :class:`Frame` of some of a scan's fragments (``frags.row`` indexes ``spans``);
+    ``uv`` and ``edges``, if at hand, are their texture coordinates and the spans' edges."""
+    edges = span_edges(scan.setup, spans) if edges is None else edges
     source = scan.setup.source.take(frags.piece)
-    uv = perspective_attribute(scan.setup, spans, frags, scan.corner_uv, edges)
+    if uv is None:
+        uv = perspective_attribute(scan.setup, spans, frags, scan.corner_uv, edges)
     return Frame(scan.prepared, scan.view, scan.size, scan.setup, spans, frags, source, uv, scan.corner_colors,
                  dict(scan.stats) if stats is None else stats, timings or {}, edges)
 

@@ -98,18 +98,21 @@ def fragment_parts(frame, mode: str):
     return normals, indices, texels
 
 
-def fixed_fragments(frame, triangle_index, normals, indices, texels, dda=None) -> np.ndarray:
+def fixed_fragments(frame, triangle_index, normals, indices, texels, dda=None, gouraud=None) -> np.ndarray:
     """The fixed fragment records (``fragment_dtype``) of the frame's fragments.
 
-    ``dda`` is the colour DDA's set-up of the frame's pieces, if at hand (``dda_setup``).
+    ``dda`` is the colour DDA's set-up of the frame's pieces, if at hand (``dda_setup``);
+    ``gouraud`` the fragments' Gouraud codes (N, 3), if already made from it.
     """
     cfg = frame.cfg
     frag = np.zeros(len(triangle_index), dtype=fragment_dtype(cfg))
     frag["triangle"] = triangle_index
     frag["x"], frag["y"] = frame.fragments.x, frame.fragments.y
-    if dda is None:
-        dda = dda_setup(cfg, frame.setup, frame.corner_colors)
-    frag["gouraud"] = dda_colors(cfg, frame.setup, frame.spans, frame.fragments, dda)
+    if gouraud is None:
+        if dda is None:
+            dda = dda_setup(cfg, frame.setup, frame.corner_colors)
+        gouraud = dda_colors(cfg, frame.setup, frame.spans, frame.fragments, dda)
+    frag["gouraud"] = gouraud
     frag["texel"] = cfg.color_max if texels is None else unorm_code(texels, cfg.color_max)
     if interpolates(cfg):
         frag["bary"] = bary_code(frame.weights(), cfg.interp_frac_bits)

@@ -33,6 +33,8 @@ import numpy as np
 
 from gbump.model.pipeline import workers
 from gbump.model.pipeline.color_dda import dda_max_steps, dda_setup
+from gbump.model.pipeline.compiled_spans import shown_spans
+from gbump.model.pipeline.interpolate import span_edges
 from gbump.model.pipeline.raster import Fragments, Spans, depth_buffer, raster_batches, row_bands
 from gbump.model.pipeline.render import (RenderResult, add_time, build_frame, frame_part, render_frame, scan_frame,
                                          sum_stage_stats)
@@ -92,7 +94,7 @@ def render_visible(prepared, size, skip: bool = False, progress=None, keep: bool
     ready = Future()
 
     def shade(batch):
-        return _shade(scan, ready, rank, dda, stage, image, owner, zbuf, batch, keep)
+        return _shade(scan, ready, rank, dda, stage, image, owner, zbuf, batch, keep, skip)
 
     parallel = len(batches) > 1 and workers.jobs() > 1
     running = [workers.pool().submit(shade, batch) for batch in batches] if parallel else []
@@ -199,32 +201,40 @@ def _parts(spans):
     return [Spans(*(getattr(spans, f)[a:b] for f in ("piece", "y", "x0", "x1"))) for a, b in zip(bounds[:-1], bounds[1:])]
 
 
-def _shade(scan, ready, rank, dda, stage, image, owner, zbuf, batch, kept):
+def _shade(scan, ready, rank, dda, stage, image, owner, zbuf, batch, kept, compiled):
     """Colours, pixels and pieces (``kept``; else empty), shaded fragments per stream
     triangle (the first of the part's triangles and the counts from there on) and
     (stream, fragment) seconds of one batch's visible fragments, whose
     colours are written into ``image``. ``ready`` is the future of the stream's triangle
-    records, waited for once the part's own records are made."""
+    records, waited for once the part's own records are made; ``compiled``: the shown
+    fragments and their attributes come from the span kernel (``compiled_spans.py``)."""
     start = time.perf_counter()
     width = scan.size[0]
     spans = batch
-    # Every pixel of the batch's spans, in the rasterizer's order; a piece covers a pixel once,
-    # so the one that shows is the one its pixel's last writer names (which passed the early test).
-    count = spans.x1 - spans.x0 + 1
-    row = np.repeat(np.arange(len(count)), count)
-    x = np.arange(len(row)) - np.repeat(np.cumsum(count) - count - spans.x0, count)
-    piece, y = spans.piece.take(row), spans.y.take(row)
-    pix = y * width + x
-    keep = owner.take(pix) == piece
-    if not keep.all():
-        row, piece, y, pix = row[keep], piece[keep], y[keep], pix[keep]
+    edges = span_edges(scan.setup, spans)
+    shown = shown_spans(scan, spans, owner, dda, edges) if compiled else None
+    if shown is None:
+        # Every pixel of the batch's spans, in the rasterizer's order; a piece covers a pixel once,
+        # so the one that shows is the one its pixel's last writer names (which passed the early test).
+        count = spans.x1 - spans.x0 + 1
+        row = np.repeat(np.arange(len(count)), count)
+        x = np.arange(len(row)) - np.repeat(np.cumsum(count) - count - spans.x0, count)
+        piece, y = spans.piece.take(row), spans.y.take(row)
+        pix = y * width + x
+        keep = owner.take(pix) == piece
+        if not keep.all():
+            row, piece, y, pix = row[keep], piece[keep], y[keep], pix[keep]
+        uv = gouraud = None
+    else:
+        row, x, pix, uv, gouraud = shown
+        piece, y = spans.piece.take(row), spans.y.take(row)
     frags = Fragments(row, piece, pix - y * width, y, zbuf.take(pix).astype(np.int64))
-    frame = frame_part(scan, spans, frags)
+    frame = frame_part(scan, spans, frags, uv=uv, edges=edges)
     normals, indices, texels = fragment_parts(frame, "fixed")
     triangle = rank.take(frame.source)
     low = int(triangle[0]) if len(triangle) else 0
     high = int(triangle[-1]) + 1 if len(triangle) else 0
-    frag = fixed_fragments(frame, triangle - low, normals, indices, texels, dda)
+    frag = fixed_fragments(frame, triangle - low, normals, indices, texels, dda, gouraud)
     made = time.perf_counter()
     stream = ready.result()
     waited = time.perf_counter()

@@ -9,26 +9,18 @@ colours only: when event counts are asked for, and where no C compiler is
 at hand, the NumPy fast stage (``fast_stage.py``) runs instead, with the
 same result.
 
-The kernel is built on first use with the system's C compiler (``$CC``, else
-``cc``) into the cache (``gbump.model.cache``, kind ``kernels``), named by
-the digest of its source and flags, and loaded with ctypes, which releases
-the GIL during the call, so parts of a frame run on the pool's threads side
-by side.
+The kernel is built on first use by the system's C compiler and loaded with
+ctypes (``gbump.model.compiled``).
 """
 
 from __future__ import annotations
 
 import ctypes
-import os
-import shutil
-import subprocess
-import tempfile
-import threading
 from pathlib import Path
 
 import numpy as np
 
-from gbump.model import cache
+from gbump.model.compiled import Kernel
 from gbump.model.config import EngineConfig
 from gbump.model.spec.fast_stage import fragment_stage_fast
 from gbump.model.spec.records import FragmentStream, check_stream
@@ -36,7 +28,6 @@ from gbump.model.spec.records import FragmentStream, check_stream
 __all__ = ["fragment_stage_compiled", "kernel_available", "SOURCE"]
 
 SOURCE = Path(__file__).with_name("stage_kernel.c")
-_FLAGS = ("-O2", "-std=c99", "-fPIC", "-shared", "-fwrapv")
 
 # Each field the kernel reads and the type it reads it as (model/spec/record_fields.py).
 _FRAGMENT_FIELDS = {"triangle": "i4", "gouraud": "u2", "texel": "u2", "normal": "i4", "index": "u2",
@@ -61,53 +52,12 @@ class _Stage(ctypes.Structure):
                    ("tables", ctypes.c_void_p), ("out", ctypes.c_void_p)])
 
 
-_state = {"library": None, "tried": False}
-_lock = threading.Lock()
-
-
-def _build() -> Path | None:
-    """The kernel's shared library in the cache, compiled if it is not there; None without a compiler."""
-    compiler = os.environ.get("CC") or "cc"
-    if shutil.which(compiler) is None:
-        return None
-    key = cache.digest(SOURCE.read_bytes(), _FLAGS, compiler)[:16]
-    folder = cache.cache_dir("kernels")
-    target = folder / f"stage-{key}.so"
-    if target.is_file():
-        return target
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        fd, name = tempfile.mkstemp(prefix=".stage-", suffix=".so", dir=folder)
-        os.close(fd)
-        done = subprocess.run([compiler, *_FLAGS, "-o", name, str(SOURCE)], capture_output=True, timeout=120)
-        if done.returncode != 0:
-            os.unlink(name)
-            return None
-        os.replace(name, target)   # atomic: a process that builds at the same time loads a whole file
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return target
-
-
-def _library():
-    with _lock:
-        if not _state["tried"]:
-            _state["tried"] = True
-            path = _build()
-            if path is not None:
-                try:
-                    library = ctypes.CDLL(str(path))
-                    library.gbump_stage.argtypes = [ctypes.POINTER(_Stage)]
-                    library.gbump_stage.restype = ctypes.c_int
-                    _state["library"] = library
-                except OSError:
-                    pass
-        return _state["library"]
+_KERNEL = Kernel(SOURCE, "gbump_stage", _Stage)
 
 
 def kernel_available() -> bool:
     """Whether the compiled kernel is built and loaded (a C compiler was found)."""
-    return _library() is not None
+    return _KERNEL.entry() is not None
 
 
 def _config_facts(cfg: EngineConfig) -> dict:
@@ -144,8 +94,8 @@ def _offsets(records: np.ndarray, types: dict, kind: str) -> dict:
 
 def fragment_stage_compiled(stream: FragmentStream, stats: dict | None = None):
     """Colours (N, 3) uint16, equal bit for bit to ``fragment_stage_fixed(stream, stats)``."""
-    library = _library() if stats is None else None
-    if library is None:
+    entry = _KERNEL.entry() if stats is None else None
+    if entry is None:
         return fragment_stage_fast(stream, stats)
     check_stream(stream)
     cfg, frags, tris = stream.cfg, stream.fragments, stream.triangles
@@ -169,5 +119,5 @@ def fragment_stage_compiled(stream: FragmentStream, stats: dict | None = None):
                  tri_stride=tris.strides[0] if len(tris) else 0, tris=tris.ctypes.data,
                  palette_entries=palette.shape[1], palette=palette.ctypes.data, tables=tables.ctypes.data,
                  out=out.ctypes.data, **{k: int(v) for k, v in fields.items()})
-    library.gbump_stage(ctypes.byref(run))
+    entry(ctypes.byref(run))
     return out
