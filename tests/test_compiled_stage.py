@@ -10,8 +10,7 @@ from gbump.model.config import EngineConfig
 from gbump.model.spec.compiled_stage import fragment_stage_compiled, kernel_available
 from gbump.model.spec.fragment import fragment_stage_fixed
 from gbump.testbench.simulation.stress import stress_stream
-from hdl_testing import code_stream
-from test_fast_stage import CONFIGS, shape_stream
+from test_fast_stage import CONFIGS, drawn_stream
 
 MORE = CONFIGS + [
     EngineConfig(power_addressing="log"),
@@ -32,13 +31,7 @@ pytestmark = pytest.mark.skipif(not kernel_available(), reason="no C compiler: t
 @given(config=st.integers(0, len(MORE) - 1), seed=st.integers(0, 2**16), dark=st.floats(0, 1),
        black=st.floats(0, 1), extreme=st.booleans(), palettes=st.integers(1, 3))
 def test_the_compiled_stage_is_the_specification(config, seed, dark, black, extreme, palettes):
-    cfg = MORE[config]
-    rng = np.random.default_rng(seed)
-    if "interpolated" in (cfg.half_vector, cfg.light_vector):
-        stream = stress_stream(cfg, 600, 12, seed=seed)
-    else:
-        stream = code_stream(cfg, seed, 12, rng.integers(0, 90, 12), extreme=extreme, palettes=palettes)
-    shape_stream(stream, rng, dark, black)
+    stream = drawn_stream(MORE[config], seed, dark, black, extreme, palettes)
     assert np.array_equal(fragment_stage_compiled(stream), fragment_stage_fixed(stream))
 
 

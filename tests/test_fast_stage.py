@@ -35,17 +35,22 @@ def shape_stream(stream, rng, dark, black):
     return stream
 
 
-@settings(max_examples=30, deadline=None)
-@given(config=st.integers(0, len(CONFIGS) - 1), seed=st.integers(0, 2**16), dark=st.floats(0, 1),
-       black=st.floats(0, 1), paths=st.sampled_from(SUBSETS), extreme=st.booleans())
-def test_the_fast_stage_is_the_specification(config, seed, dark, black, paths, extreme):
-    cfg = CONFIGS[config]
+def drawn_stream(cfg, seed, dark, black, extreme, palettes=2):
+    """A code-level stream drawn from ``seed`` (a stress stream for interpolated vectors), shaped
+    by :func:`shape_stream`."""
     rng = np.random.default_rng(seed)
     if "interpolated" in (cfg.half_vector, cfg.light_vector):
         stream = stress_stream(cfg, 600, 12, seed=seed)
     else:
-        stream = code_stream(cfg, seed, 12, rng.integers(0, 90, 12), extreme=extreme, palettes=2)
-    shape_stream(stream, rng, dark, black)
+        stream = code_stream(cfg, seed, 12, rng.integers(0, 90, 12), extreme=extreme, palettes=palettes)
+    return shape_stream(stream, rng, dark, black)
+
+
+@settings(max_examples=30, deadline=None)
+@given(config=st.integers(0, len(CONFIGS) - 1), seed=st.integers(0, 2**16), dark=st.floats(0, 1),
+       black=st.floats(0, 1), paths=st.sampled_from(SUBSETS), extreme=st.booleans())
+def test_the_fast_stage_is_the_specification(config, seed, dark, black, paths, extreme):
+    stream = drawn_stream(CONFIGS[config], seed, dark, black, extreme)
     expected_stats, stats = {}, {}
     expected = fragment_stage_fixed(stream, expected_stats)
     assert np.array_equal(fragment_stage_fast(stream, stats, paths), expected)

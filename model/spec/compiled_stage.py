@@ -102,9 +102,7 @@ def fragment_stage_compiled(stream: FragmentStream, stats: dict | None = None):
     out = np.empty((len(frags), 3), dtype=np.uint16)
     if not len(frags):
         return out
-    # The kernel needs 1-D record arrays whose records lie `stride` bytes apart.
-    frags = frags if frags.ndim == 1 else np.ascontiguousarray(frags)
-    tris = np.ascontiguousarray(tris)
+    # The kernel reads the records where they lie, each `stride` bytes after the last.
     palette = np.zeros((1, 1, 3), np.int64) if stream.palette is None else np.asarray(stream.palette, np.int64)
     one_palette = palette.ndim == 2
     palette = np.ascontiguousarray(palette.reshape(-1, palette.shape[-2], 3))
@@ -116,7 +114,7 @@ def fragment_stage_compiled(stream: FragmentStream, stats: dict | None = None):
     if one_palette:
         fields["at_palette"] = -1   # the specification reads the one palette whatever the field holds
     run = _Stage(n=len(frags), frag_stride=frags.strides[0], frags=frags.ctypes.data,
-                 tri_stride=tris.strides[0] if len(tris) else 0, tris=tris.ctypes.data,
+                 tri_stride=tris.strides[0], tris=tris.ctypes.data,
                  palette_entries=palette.shape[1], palette=palette.ctypes.data, tables=tables.ctypes.data,
                  out=out.ctypes.data, **{k: int(v) for k, v in fields.items()})
     entry(ctypes.byref(run))

@@ -98,30 +98,24 @@ public:
 
     void frag(const uint32_t* words, int64_t row) {
         top_->GBUMP_FRAG_VALID = 1;
-        if (row != now_.frag_row) put(top_->GBUMP_FRAG_PAYLOAD, words + row * FRAG_WORDS);
-        now_.frag_row = row;
+        load(top_->GBUMP_FRAG_PAYLOAD, words, row, FRAG_WORDS, now_.frag_row);
     }
     void state(const uint32_t* words, int64_t row) {
         top_->GBUMP_STATE_VALID = 1;
-        if (row != now_.state_row) put(top_->GBUMP_STATE_PAYLOAD, words + row * STATE_WORDS);
-        now_.state_row = row;
+        load(top_->GBUMP_STATE_PAYLOAD, words, row, STATE_WORDS, now_.state_row);
     }
 #if GBUMP_HAS_POWER
     void power(const uint32_t* words, int64_t table, int64_t entry) {
-        const int64_t row = table * POWER_ENTRIES + entry;
         top_->power_we = 1;
         top_->power_addr = entry;
-        if (row != now_.power_row) put(top_->power_data, words + row * POWER_WORDS);
-        now_.power_row = row;
+        load(top_->power_data, words, table * POWER_ENTRIES + entry, POWER_WORDS, now_.power_row);
     }
 #endif
 #if GBUMP_HAS_PALETTE
     void palette(const uint32_t* words, int64_t palette, int64_t entry) {
-        const int64_t row = palette * PALETTE_ENTRIES + entry;
         top_->palette_we = 1;
         top_->palette_addr = entry;
-        if (row != now_.palette_row) put(top_->palette_data, words + row * PALETTE_WORDS);
-        now_.palette_row = row;
+        load(top_->palette_data, words, palette * PALETTE_ENTRIES + entry, PALETTE_WORDS, now_.palette_row);
     }
 #endif
 
@@ -146,6 +140,14 @@ public:
     }
 
 private:
+    // A payload port given row `row` of `words` (`row_words` words a row); `last` is the row it
+    // holds, so a row it holds already is not copied in again.
+    template <typename Port>
+    static void load(Port& port, const uint32_t* words, int64_t row, std::size_t row_words, int64_t& last) {
+        if (row != last) put(port, words + row * row_words);
+        last = row;
+    }
+
     void read_scalars() {
         now_.frag_valid = top_->GBUMP_FRAG_VALID;
         now_.state_valid = top_->GBUMP_STATE_VALID;
