@@ -15,8 +15,6 @@ from gbump.model.errors import GbumpError
 from gbump.model.files import reason
 from gbump.model.progress import showing
 
-from gbump.common import progress_display
-
 # Each verb is a module of gbump.verbs with NAME, HELP, add_arguments(parser) and run(args).
 VERBS = ["config", "gates", "verilog", "cosim", "vectors", "render", "figures", "compare", "bench", "explore"]
 
@@ -65,6 +63,8 @@ def main(argv=None) -> int:
 
 def _run(args) -> tuple[int, str | None]:
     """The verb's exit code and the one line to print on failure."""
+    from gbump.common import progress_display
+
     try:
         with showing(progress_display(args)):
             code = args.run(args)
@@ -88,6 +88,11 @@ def _run(args) -> tuple[int, str | None]:
 
 def cli() -> NoReturn:
     """The ``gbump`` command: :func:`main` on the process's arguments, then the process ends."""
+    if sys.argv[1:2] == ["cosim"]:
+        # A repeated co-simulation's RTL run starts now, on the cached words of the last run of
+        # these words, while the rest loads; the engine checks it before it takes it over.
+        from gbump.testbench.simulation.verilator import head_start
+        head_start.start(sys.argv[1:])
     _end(main())
 
 
@@ -104,6 +109,9 @@ def _end(code: int) -> NoReturn:
     workers = sys.modules.get("gbump.model.pipeline.workers")   # the pool exists only if this is loaded
     if workers is not None:
         workers.close()
+    head = sys.modules.get("gbump.testbench.simulation.verilator.head_start")
+    if head is not None:
+        head.discard()   # a head start the command never reached (it failed first)
     if threading.active_count() > 1:
         sys.exit(code)
     atexit._run_exitfuncs()   # what the interpreter would run first, and then forget

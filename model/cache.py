@@ -15,8 +15,6 @@ import os
 import zipfile
 from pathlib import Path
 
-import numpy as np
-
 from gbump.model.errors import GbumpError
 from gbump.model.files import atomic_path
 
@@ -35,6 +33,8 @@ def cache_dir(kind: str) -> Path:
 
 def digest(*parts) -> str:
     """A key from arrays, bytes and anything with a stable ``repr`` (shapes and dtypes included)."""
+    import numpy as np   # here: the command's head start reads the cache before NumPy loads
+
     h = hashlib.sha256()
     for part in parts:
         if isinstance(part, np.ndarray):
@@ -49,21 +49,27 @@ def digest(*parts) -> str:
 
 
 class DiskCache:
-    """One kind's entries: ``load(key)`` gives a dict of arrays or None, ``store(key, arrays)``."""
+    """One kind's entries: ``load(key)`` gives a dict of arrays or None, ``store(key, arrays)``.
 
-    def __init__(self, kind: str, limit_bytes: int):
-        self.kind, self.limit = kind, limit_bytes
+    A kind whose entries are files of its own making (``suffix``) writes them at
+    :meth:`path` itself and calls :meth:`prune`.
+    """
+
+    def __init__(self, kind: str, limit_bytes: int, suffix: str = ".npz"):
+        self.kind, self.limit, self.suffix = kind, limit_bytes, suffix
 
     @property
     def folder(self) -> Path:
         return cache_dir(self.kind)
 
-    def _path(self, key: str) -> Path:
-        return self.folder / f"{key}.npz"
+    def path(self, key: str) -> Path:
+        return self.folder / f"{key}{self.suffix}"
 
     def load(self, key: str, names=None) -> dict | None:
         """The entry's arrays (only ``names``, when given: each must be there), or None."""
-        path = self._path(key)
+        import numpy as np
+
+        path = self.path(key)
         try:
             with np.load(path, allow_pickle=False) as data:
                 arrays = {name: data[name] for name in (data.files if names is None else names)}
@@ -74,17 +80,20 @@ class DiskCache:
 
     def store(self, key: str, arrays: dict) -> None:
         """Write the entry; a cache that cannot be written is left alone (the work is only redone)."""
+        import numpy as np
+
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
-            with atomic_path(self._path(key)) as tmp:
+            with atomic_path(self.path(key)) as tmp:
                 np.savez(tmp, **arrays)
-            self._prune()
+            self.prune()
         except (OSError, GbumpError):   # a full or read-only disk must not fail a render
             return
 
-    def _prune(self) -> None:
+    def prune(self) -> None:
+        """Remove the least recently used entries until the kind is within its limit."""
         entries = []
-        for path in self.folder.glob("*.npz"):
+        for path in self.folder.glob(f"*{self.suffix}"):
             try:
                 stat = path.stat()
             except OSError:

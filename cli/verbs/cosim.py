@@ -92,6 +92,7 @@ def _print_report(args, report, written):
     print(f"cosim {args.scene} {w}x{h} on {report.engine}: {report.fragments} fragments, {verdict}")
     print(f"  {r.cycles} cycles ({per:.2f} per fragment, {report.light_cycles} fragment-light cycles), "
           f"model {report.seconds['render']:.2f} s, RTL {report.seconds['engine']:.2f} s"
+          + (" (begun at start-up)" if r.head_start == "taken" else "")
           + (f", build {report.seconds['build']:.1f} s" if report.seconds["build"] else ""))
     if report.compare is not None:
         from gbump.model.metrics import json_ready

@@ -151,7 +151,8 @@ def _child(command):
 
 def time_cosim(size: int, runs: int = 3):
     """``gbump cosim bench-torus`` as a whole process: fragment-light cycles per second end to end
-    (the median of ``runs`` after one that builds or finds the engine and caches the model's stream)."""
+    (the median of ``runs`` after one that builds or finds the engine and caches the model's stream
+    and the packed words, which the later runs' head starts begin on)."""
     command = _gbump("cosim", "bench-torus", "--size", f"{size}x{size}", "--json", "--stall", "0")
     first_s, _, out = _child(command)
     first = json.loads(out)
@@ -162,7 +163,7 @@ def time_cosim(size: int, runs: int = 3):
     return {"light_cycles": cycles, "cycles": again["cycles"], "equal": again["equal"] and first["equal"],
             "first_s": first_s, "first_model_s": first["seconds"]["render"],
             "process_s": again_s, "model_s": again["seconds"]["render"], "rtl_s": again["seconds"]["engine"],
-            "model_cached": again["model_cached"],
+            "model_cached": again["model_cached"], "head_start": again["head_start"],
             "cycles_per_s": cycles / again_s, "first_cycles_per_s": cycles / first_s,
             "rtl_cycles_per_s": cycles / again["seconds"]["engine"], "runs_s": [t for t, _ in timed]}
 
@@ -244,7 +245,8 @@ def table(report) -> list[str]:
                  + (f", **{ratio['process']:.2f}×** llvmpipe" if ratio else "") + f" | ≤ {GOALS['process']:g}× |")
     c = report.get("cosim")
     if c:
-        lines.append(f"| `gbump cosim` process, model's stream cached, median of {len(c['runs_s'])} "
+        lines.append(f"| `gbump cosim` process, model's stream cached, head start {c['head_start']}, "
+                     f"median of {len(c['runs_s'])} "
                      f"({c['light_cycles']:,} fragment-light cycles; "
                      f"model {c['model_s']:.2f} s, RTL {c['rtl_s']:.2f} s of {c['process_s']:.2f} s) | "
                      f"**{c['cycles_per_s'] / 1e6:.2f} M cycles/s** (RTL alone {c['rtl_cycles_per_s'] / 1e6:.2f} M) "

@@ -115,6 +115,7 @@ class CosimReport:
             "light_cycles": self.light_cycles,
             "seconds": self.seconds,
             "model_cached": self.model_cached,
+            "head_start": self.result.head_start,
             "counters": self.result.counters,
             "coverage": self.coverage,
             **({"skip": self.skip} if self.skip is not None else {}),

@@ -153,6 +153,10 @@ class EngineResult:
         Wall time of the run (packing and unpacking included, a build excluded).
     build_seconds : float
         Time spent compiling the simulation (0 when a cached build was used).
+    head_start : str
+        The Verilator engine's: whether the run was begun before the command loaded
+        (``taken``), ``none`` when nothing was cached for the command, ``refused (...)``
+        with what differed (``gbump.testbench.simulation.verilator.head_start``).
     """
 
     colors: np.ndarray
@@ -161,3 +165,4 @@ class EngineResult:
     counters: dict = field(default_factory=dict)
     seconds: float = 0.0
     build_seconds: float = 0.0
+    head_start: str = "none"

@@ -23,11 +23,11 @@ from gbump.model.spec.records import FragmentStream
 from gbump.testbench.simulation.packing import pack_fragments, pack_stream
 from gbump.testbench.simulation.protocol import COUNTERS, WATCHDOG_CYCLES, EngineError, EngineResult, plan_stream
 from gbump.testbench.simulation.stalls import INPUT_LANE, OUTPUT_LANE, StallPattern
+from gbump.testbench.simulation.verilator import harness_run, head_start
 from gbump.testbench.simulation.verilator.build import Build, build
 
 __all__ = ["VerilatorEngine", "run"]
 
-_U32, _U8, _I64 = (ctypes.POINTER(t) for t in (ctypes.c_uint32, ctypes.c_uint8, ctypes.c_int64))
 _MASK = (1 << 64) - 1
 
 _STATUS = {
@@ -38,21 +38,6 @@ _STATUS = {
 # Fragments packed before the run starts, then in pieces of twice as many up to the largest:
 # the RTL starts after a millisecond of packing, and the packer stays ahead of it.
 _FIRST_PIECE, _LARGEST_PIECE = 4096, 65536
-
-
-class _Run(ctypes.Structure):
-    # The twin of `struct GbumpRun` in harness.cpp.
-    _fields_ = [
-        ("n_frags", ctypes.c_uint64), ("n_states", ctypes.c_uint64), ("n_loads", ctypes.c_uint64),
-        ("frag_words", _U32), ("first", _U8), ("state_words", _U32),
-        ("load_at", _I64), ("load_power", _I64), ("load_palette", _I64),
-        ("power_words", _U32), ("palette_words", _U32),
-        ("stall_seed", ctypes.c_uint64), ("input_threshold", ctypes.c_uint64),
-        ("output_threshold", ctypes.c_uint64), ("watchdog", ctypes.c_uint64),
-        ("color_words", _U32), ("counters", ctypes.c_uint64 * len(COUNTERS)),
-        ("frags_ready", ctypes.c_uint64), ("cancelled", ctypes.c_uint64),
-        ("colors_done", ctypes.c_uint64), ("finished", ctypes.c_uint64),
-    ]
 
 
 def _pointer(array, kind):
@@ -75,23 +60,14 @@ class VerilatorEngine:
         self.cfg = cfg
         self.build = compiled or build(cfg)
         self.ports = self.build.ports
-        self._lib = ctypes.CDLL(str(self.build.library))
-        self._lib.gbump_run.argtypes = [ctypes.POINTER(_Run)]
-        self._lib.gbump_run.restype = ctypes.c_int
-        self._lib.gbump_stalls.restype = None
-        self._lib.gbump_feed.argtypes = [ctypes.POINTER(_Run), ctypes.c_uint64]
-        self._lib.gbump_feed.restype = None
-        self._lib.gbump_cancel.argtypes = [ctypes.POINTER(_Run)]
-        self._lib.gbump_cancel.restype = None
-        self._lib.gbump_wait_colors.argtypes = [ctypes.POINTER(_Run), ctypes.c_uint64]
-        self._lib.gbump_wait_colors.restype = ctypes.c_uint64
+        self._lib = harness_run.load_library(self.build.library)
+        self.layout = harness_run.layout(self._lib)
         self._check_layout()
         # Whether the harness found Verilator's scheduler entry points (harness.cpp, evaluate()).
         self.direct_schedule = bool(self._lib.gbump_direct_schedule())
 
     def _check_layout(self):
-        layout = (ctypes.c_uint64 * 8)()
-        self._lib.gbump_layout(layout)
+        layout = self.layout
         p = self.ports
         expected = [p.stream("state", "payload").words, p.stream("frag", "payload").words,
                     p.stream("color", "payload").words]
@@ -105,7 +81,8 @@ class VerilatorEngine:
         for lane, threshold in ((INPUT_LANE, stalls.input_threshold), (OUTPUT_LANE, stalls.output_threshold)):
             decisions = np.zeros(cycles, dtype=np.uint8)
             self._lib.gbump_stalls(ctypes.c_uint64(stalls.seed & _MASK), ctypes.c_uint64(lane),
-                                   ctypes.c_uint64(threshold), ctypes.c_uint64(cycles), _pointer(decisions, _U8))
+                                   ctypes.c_uint64(threshold), ctypes.c_uint64(cycles),
+                                   _pointer(decisions, harness_run.U8))
             out.append(decisions.astype(bool))
         return out[0], out[1]
 
@@ -129,7 +106,13 @@ class VerilatorEngine:
 
 class _Running:
     """One stream in the harness, started with its first fragments packed. A thread of its
-    own packs the rest ahead of the run and unpacks the colours behind it."""
+    own packs the rest ahead of the run and unpacks the colours behind it.
+
+    A run the command's head start began on the same words (``head_start.py``) is taken
+    over instead, once every word but the fragments' is found equal; the packer compares
+    the fragments' piece by piece, and at the first difference stops that run and starts
+    this one's own.
+    """
 
     def __init__(self, engine: VerilatorEngine, stream: FragmentStream, stalls: StallPattern):
         start = time.perf_counter()
@@ -137,33 +120,45 @@ class _Running:
         self.plan = plan = plan_stream(stream)
         self.packed = packed = pack_stream(stream, plan, fragments=False)
         n, ports = len(stream.fragments), engine.ports
-        self.words = np.zeros((n, ports.stream("color", "payload").words), dtype=np.uint32)
         self.frag = np.empty((n, ports.stream("frag", "payload").words), dtype=np.uint32)
-        # Contiguous copies that stay referenced until the run returns.
-        self.arrays = state, power_words, palette_words, first, at, power, palette = (
-            *(np.ascontiguousarray(a, dtype=np.uint32) for a in (packed.state, packed.power, packed.palette)),
-            np.ascontiguousarray(packed.first, dtype=np.uint8),
-            *(np.ascontiguousarray(a, dtype=np.int64) for a in (plan.load_at, plan.load_power, plan.load_palette)))
-        self.run = _Run(
-            n_frags=n, n_states=len(state), n_loads=len(at),
-            frag_words=_pointer(self.frag, _U32), first=_pointer(first, _U8), state_words=_pointer(state, _U32),
-            load_at=_pointer(at, _I64), load_power=_pointer(power, _I64), load_palette=_pointer(palette, _I64),
-            power_words=_pointer(power_words, _U32), palette_words=_pointer(palette_words, _U32),
-            stall_seed=stalls.seed & _MASK, input_threshold=stalls.input_threshold,
-            output_threshold=stalls.output_threshold, watchdog=WATCHDOG_CYCLES,
-            color_words=_pointer(self.words, _U32),
-        )
+        # Contiguous copies that stay referenced until the run returns, by their names in the record.
+        self.arrays = {
+            "frag_words": self.frag,
+            **{name: np.ascontiguousarray(a, dtype=np.uint32) for name, a in
+               (("state_words", packed.state), ("power_words", packed.power), ("palette_words", packed.palette))},
+            "first": np.ascontiguousarray(packed.first, dtype=np.uint8),
+            **{name: np.ascontiguousarray(a, dtype=np.int64) for name, a in
+               (("load_at", plan.load_at), ("load_power", plan.load_power), ("load_palette", plan.load_palette))},
+        }
+        self.scalars = {"n_frags": n, "n_states": len(self.arrays["state_words"]), "n_loads": len(plan.load_at),
+                        "stall_seed": stalls.seed & _MASK, "input_threshold": stalls.input_threshold,
+                        "output_threshold": stalls.output_threshold, "watchdog": WATCHDOG_CYCLES}
         self.pieces = _pieces(n)
-        first_piece = next(self.pieces, None)
-        if first_piece is not None:
-            self._pack(first_piece)   # an error here: nothing runs yet
-        self.status = []
-        self.simulator = threading.Thread(target=lambda: self.status.append(self.lib.gbump_run(ctypes.byref(self.run))),
-                                          name="gbump-verilator", daemon=True)
-        self.simulator.start()
+        self.run = None
+        self.head, self.head_start = head_start.claim(engine.build.library, self.scalars,
+                                                      {k: v for k, v in self.arrays.items() if k != "frag_words"})
+        if self.head is not None:
+            self.run = self.head.run
+            color_words = engine.layout[2]
+            self.words = np.frombuffer(self.head.colors, dtype=np.uint32, count=n * color_words).reshape(n, color_words)
+            self.cached_frag = np.frombuffer(self.head.bytes_of("frag_words"), dtype=np.uint32).reshape(self.frag.shape)
+        else:
+            first_piece = next(self.pieces, None)
+            if first_piece is not None:
+                self._pack(first_piece)   # an error here: nothing runs yet
+            self.run = self._own_run(0 if first_piece is None else first_piece.stop)
         self.value = self.error = None
         self.packer = threading.Thread(target=self._follow, args=(start,), name="gbump-packer", daemon=True)
         self.packer.start()
+
+    def _own_run(self, ready: int) -> harness_run.HarnessRun:
+        """This run's record on the harness, started with fragments 0..ready-1 packed."""
+        a = self.arrays
+        self.words = np.zeros((len(self.frag), self.engine.ports.stream("color", "payload").words), dtype=np.uint32)
+        record = harness_run.run_type(self.engine.layout[7])(
+            **self.scalars, **{name: _pointer(a[name], kind) for name, (kind, _) in harness_run.ARRAYS.items()},
+            color_words=_pointer(self.words, harness_run.U32), frags_ready=ready)
+        return harness_run.HarnessRun(self.lib, record, keep=(a, self.words)).start()
 
     def result(self) -> EngineResult:
         """The run's result once it has ended, or its error."""
@@ -176,7 +171,9 @@ class _Running:
         """The packer's thread: the rest of the fragments, then the colours, then the result."""
         try:
             status, colors = self._pack_and_unpack()
-            self.value = self._result(status, colors, start)
+            self.value = self._result(status, colors, self.run.started if self.head else start)
+            if status == 0 and self.head is None:
+                head_start.remember(self.engine.build.library, self.engine.layout, self.scalars, self.arrays)
         except BaseException as e:   # result() raises it in the caller's thread
             self.error = e
 
@@ -186,24 +183,29 @@ class _Running:
         try:
             for rows in self.pieces:
                 self._pack(rows)
+                if self.head is not None and not np.array_equal(self.frag[rows], self.cached_frag[rows]):
+                    self.head_start = head_start.refuse(self.head, "other fragment words")
+                    self.head = self.run = None
+            if self.run is None:
+                self.run = self._own_run(len(self.frag))   # in place of the refused one, every fragment packed
             for rows in _pieces(len(self.frag)):
-                if self.lib.gbump_wait_colors(ctypes.byref(self.run), rows.stop) < rows.stop:
+                if self.run.wait_colors(rows.stop) < rows.stop:
                     break   # the run stopped short: its status says why
                 colors[rows] = self.packed.colors_from(self.words[rows])
         finally:
-            if not self.run.finished:
-                self.lib.gbump_cancel(ctypes.byref(self.run))   # a run waiting for a fragment returns
-            self.simulator.join()
-        return self.status[0], colors
+            if self.run is not None and not self.run.record.finished:
+                self.run.stop()   # a run waiting for a fragment returns
+        return self.run.join(), colors
 
     def _result(self, status: int, colors: np.ndarray, start: float) -> EngineResult:
-        run, engine = self.run, self.engine
+        record, engine = self.run.record, self.engine
         if status:
             message = _STATUS.get(status, f"harness status {status}").format(watchdog=WATCHDOG_CYCLES)
-            raise EngineError(f"verilator engine: {message} (cycle {run.counters[0]})")
-        counters = dict(zip(COUNTERS, (int(v) for v in run.counters)))
+            raise EngineError(f"verilator engine: {message} (cycle {record.counters[0]})")
+        counters = dict(zip(COUNTERS, (int(v) for v in record.counters)))
         return EngineResult(colors, counters["cycles"], engine.name, counters,
-                            time.perf_counter() - start, 0.0 if engine.build.cached else engine.build.seconds)
+                            time.perf_counter() - start, 0.0 if engine.build.cached else engine.build.seconds,
+                            self.head_start)
 
     def _pack(self, rows: slice) -> None:
         try:
@@ -211,7 +213,8 @@ class _Running:
         except GbumpError:
             pack_fragments(self.stream, self.plan)   # the same error, naming the fragment's index in the stream
             raise
-        self.lib.gbump_feed(ctypes.byref(self.run), rows.stop)
+        if self.head is None and self.run is not None:
+            self.run.feed(rows.stop)
 
 
 def _pieces(n: int):

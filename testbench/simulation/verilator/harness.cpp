@@ -323,6 +323,8 @@ int run_stream(GbumpRun* r) {
         }
         drive.rising_edge();
         ++cycle;
+        // A run started before it was checked (head_start.py) is stopped between cycles when told.
+        if ((cycle & 0xFFF) == 0 && __atomic_load_n(&r->cancelled, __ATOMIC_RELAXED)) return CANCELLED;
 
         if (state_moves) { ++next_state; progress = true; }
         if (frag_moves) { ++next_frag; offering = false; progress = true; }
@@ -365,7 +367,8 @@ void gbump_stalls(uint64_t seed, uint64_t lane, uint64_t threshold, uint64_t n, 
 // Fragments 0..frags_ready-1 are packed now.
 void gbump_feed(GbumpRun* r, uint64_t frags_ready) { publish(&r->frags_ready, frags_ready); }
 
-// No more fragments will be packed: a run waiting for one returns CANCELLED.
+// No more fragments will be packed: a run waiting for one returns CANCELLED, and so does a
+// running one, within 4,096 cycles.
 void gbump_cancel(GbumpRun* r) { publish(&r->cancelled, 1); }
 
 // Colours written so far, once they are at least `n` or the run has returned.
