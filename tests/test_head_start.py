@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from cosim_testing import verilator
+from gbump.model.scene.builtin import BUILTIN_SCENES
 from gbump.model.scene.description import load_scene
 from gbump.testbench.simulation.model_stream import model_render
 from gbump.testbench.simulation.stalls import StallPattern
@@ -126,22 +127,32 @@ def test_a_head_start_nobody_claims_is_stopped(fresh):
     assert head_start.claim(engine.build.library, {}, {}) == (None, "none")
 
 
+def _command(words, cwd):
+    return subprocess.run([sys.executable, "-m", "gbump", *words], cwd=cwd, capture_output=True, text=True,
+                          timeout=300)
+
+
 def test_the_command_takes_its_head_start(tmp_path):
-    """Through the ``gbump`` command itself: its second run reports the head start taken."""
+    """Through the ``gbump`` command itself: its second run reports the head start taken, and a
+    command that fails with its run started ends with its one-line error all the same."""
     verilator("default")   # the build, in the cache the command finds
-    words = [*WORDS, "--json"]
+    scene = tmp_path / "scene.toml"
+    scene.write_text(BUILTIN_SCENES["torus-spheres"])
+    words = ["cosim", "scene.toml", "--size", "64x48", "--json"]
     docs = []
-    for _ in range(2):
-        done = subprocess.run([sys.executable, "-m", "gbump", *words], cwd=tmp_path, capture_output=True,
-                              text=True, timeout=300)
-        assert done.returncode == 0, done.stderr
-        docs.append(json.loads(done.stdout))
-    cwd = os.getcwd()
     try:
-        os.chdir(tmp_path)
-        head_start._RUNS.path(head_start._key(words)).unlink()   # the test's own entry, not the user's
+        for _ in range(2):
+            done = _command(words, tmp_path)
+            assert done.returncode == 0, done.stderr
+            docs.append(json.loads(done.stdout))
+        scene.unlink()
+        failed = _command(words, tmp_path)
     finally:
+        cwd = os.getcwd()
+        os.chdir(tmp_path)
+        head_start._RUNS.path(head_start._key(words)).unlink(missing_ok=True)   # the test's entry, not the user's
         os.chdir(cwd)
     assert [d["head_start"] for d in docs] == ["none", "taken"]
     assert docs[0]["cycles"] == docs[1]["cycles"] and docs[0]["counters"] == docs[1]["counters"]
     assert docs[1]["equal"]
+    assert failed.returncode == 2 and failed.stderr.count("\n") == 1 and "scene.toml" in failed.stderr

@@ -20,6 +20,7 @@ size and time, its layout, the run's numbers and where each array lies) in its f
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import hashlib
 import json
@@ -60,6 +61,9 @@ def start(words) -> None:
         _started = _Started(_RUNS.path(_key(_words)))
     except (OSError, ValueError, KeyError, TypeError, AttributeError):
         _started = None   # nothing cached for these words, or what is there is not usable
+        return
+    # However the command ends, the run stops before the interpreter frees the mapping it reads.
+    atexit.register(discard)
 
 
 class _Started:
