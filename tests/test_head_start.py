@@ -92,7 +92,22 @@ def test_other_stalls_refuse_the_head_start(fresh):
     _same(other, engine.run(stream, stalls=StallPattern(4, 0.2, 0.3)))
 
 
-@pytest.mark.parametrize("damage", ["magic", "header", "truncated", "library"])
+def _rewrite_header(data, change):
+    header_end = 16 + int.from_bytes(data[8:16], "little")
+    header = json.loads(data[16:header_end])
+    change(header)
+    data[16:header_end] = json.dumps(header).encode().ljust(header_end - 16)
+
+
+def _more_fragments(header):
+    header["scalars"]["n_frags"] += 1
+
+
+def _newer_library(header):   # the library's file has changed since (a rebuild in place)
+    header["library_stat"][1] += 1
+
+
+@pytest.mark.parametrize("damage", ["magic", "header", "truncated", "library", "sizes", "table"])
 def test_a_damaged_file_starts_nothing(fresh, damage):
     engine, stream = fresh
     first, path = _first_run(engine, stream)
@@ -103,12 +118,13 @@ def test_a_damaged_file_starts_nothing(fresh, damage):
         data[20] = ord("}")
     elif damage == "truncated":
         del data[len(data) // 2:]
-    else:   # the library's file has changed since (a rebuild in place)
-        header_end = 16 + int.from_bytes(data[8:16], "little")
-        header = json.loads(data[16:header_end])
-        header["library_stat"][1] += 1
-        text = json.dumps(header).encode().ljust(header_end - 16)
-        data[16:header_end] = text
+    elif damage == "library":
+        _rewrite_header(data, _newer_library)
+    elif damage == "sizes":   # the harness would read a fragment past the mapped words
+        _rewrite_header(data, _more_fragments)
+    else:   # a load of a power table past the mapped tables
+        offset, nbytes = _place(path, "load_power")
+        data[offset:offset + 8] = (1 << 20).to_bytes(8, "little")
     path.write_bytes(bytes(data))
     head_start.start(WORDS)
     assert head_start._started is None

@@ -84,6 +84,7 @@ class _Started:
         self.layout, self.scalars, self.places = harness_run.layout(self.lib), header["scalars"], header["arrays"]
         if self.layout != header["layout"]:
             raise ValueError("the library's layout has changed")
+        self._check_bounds()
         os.utime(path)
         buffers = {name: (ctypes.c_char * max(nbytes, 1)).from_buffer(self.map, offset)
                    for name, (offset, nbytes) in self.places.items()}
@@ -93,6 +94,24 @@ class _Started:
             **self.scalars, **{name: ctypes.cast(buffers[name], kind) for name, (kind, _) in harness_run.ARRAYS.items()},
             color_words=ctypes.cast(self.colors, harness_run.U32), frags_ready=n)
         self.run = harness_run.HarnessRun(self.lib, record, keep=(self.map, buffers, self.colors)).start()
+
+    def _check_bounds(self) -> None:
+        """Every array holds what the run's numbers say it does, and every table a load names
+        is there: whatever a damaged file holds, the harness reads inside what is mapped."""
+        s = self.scalars
+        state_words, frag_words, _, power_entries, power_words, palette_entries, palette_words, _ = self.layout
+        sizes = {"frag_words": 4 * frag_words * s["n_frags"], "first": s["n_frags"],
+                 "state_words": 4 * state_words * s["n_states"],
+                 **{name: 8 * s["n_loads"] for name in ("load_at", "load_power", "load_palette")}}
+        for name, nbytes in sizes.items():
+            if self.places[name][1] != nbytes:
+                raise ValueError(f"{name}: {self.places[name][1]} bytes, not {nbytes}")
+        for loads, tables, entry_bytes in (("load_power", "power_words", 4 * power_entries * power_words),
+                                           ("load_palette", "palette_words", 4 * palette_entries * palette_words)):
+            count = self.places[tables][1] // entry_bytes if entry_bytes else 0
+            named = self.bytes_of(loads).cast("q")
+            if len(named) and (min(named) < -1 or max(named) >= count):
+                raise ValueError(f"{loads}: a table that is not there")
 
     def bytes_of(self, name: str) -> memoryview:
         offset, nbytes = self.places[name]
