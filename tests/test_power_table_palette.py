@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from gbump.model.config import EngineConfig
 from gbump.model.errors import GbumpError
@@ -139,3 +140,35 @@ def test_the_row_order_is_the_lexical_order():
     rows = rows[rng.permutation(len(rows))]
     assert np.array_equal(_row_order(rows), np.lexsort(rows.T[::-1]))
     assert np.array_equal(_row_order(rows * 3), np.lexsort((rows * 3).T[::-1]))   # beyond ±1e9
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**16), n=st.integers(0, 3000), values=st.integers(1, 4000),
+       slot_bits=st.integers(0, 13), salt=st.integers(0, 8))
+def test_the_compiled_grouping_round_is_the_numpy_round(seed, n, values, slot_bits, salt):
+    # Few slots make most rows collide with their slot's representative; many make few.
+    from gbump.model.spec.compiled_groups import group_round_compiled
+    from gbump.model.spec.palette import _group_round
+
+    rng = np.random.default_rng(seed)
+    rows = rng.integers(0, values, (n, 1)) * np.array([[7, -3, 1]]) + rng.integers(0, 2, (n, 3))
+    bits = rows.astype(np.int64).view(np.uint64)
+    compiled = group_round_compiled(bits, salt, 1 << slot_bits)
+    if compiled is None:
+        pytest.skip("no C compiler")
+    first, group = _group_round(bits, salt, 1 << slot_bits)
+    assert np.array_equal(compiled[0], first) and np.array_equal(compiled[1], group)
+
+
+@pytest.mark.parametrize("pattern", ["sphere-caps", "mexican-hat", "bricks"])
+def test_the_palette_with_the_compiled_grouping_is_the_numpy_palette(pattern, monkeypatch):
+    from gbump.model.scene.heightfield import height_field, normals_from_heights
+    import gbump.model.spec.palette as palette
+
+    normals = normals_from_heights(height_field(pattern, 192, 160, {}, "bump"))
+    compiled = build_palette(EngineConfig(), normals)
+    monkeypatch.setattr(palette, "group_round_compiled", lambda *args: None)
+    specified = build_palette(EngineConfig(), normals)
+    assert compiled.normals.tobytes() == specified.normals.tobytes()
+    assert np.array_equal(compiled.codes, specified.codes) and np.array_equal(compiled.indices, specified.indices)
+    assert (compiled.mean_error_deg, compiled.max_error_deg) == (specified.mean_error_deg, specified.max_error_deg)

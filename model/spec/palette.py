@@ -17,6 +17,7 @@ from gbump.model.config import EngineConfig
 from gbump.model.errors import GbumpError
 from gbump.model.interrupt import at_once
 from gbump.model.progress import shown
+from gbump.model.spec.compiled_groups import group_round_compiled
 from gbump.model.spec.fixedpoint import signed_code
 
 __all__ = ["Palette", "build_palette", "encode_normals"]
@@ -215,33 +216,16 @@ def _groups(rows, salt: int = 0):
     """(first row of each group of equal rows, each row's group, each group's size) of uint64 rows.
 
     A hash table in arrays instead of ``np.unique(axis=0)``'s sort of whole
-    rows (52 s on a 4096² map): each row's hash picks a slot, some row of the
-    slot represents it, and the rows equal to their slot's representative
-    are grouped with it. Which row represents a slot does not matter; the
-    rows that differ from theirs (hash collisions) are grouped again with
-    another hash (``salt``), and by a sort after eight rounds.
+    rows (52 s on a 4096² map): each round (:func:`_group_round`) groups the
+    rows equal to their slot's representative; the rows that differ from theirs
+    (hash collisions) are grouped again with another hash (``salt``), and by a
+    sort after eight rounds. Which row represents a slot does not matter.
     """
-    n = len(rows)
     bits = np.ascontiguousarray(rows)
-    key = (bits[:, 0] + np.uint64(salt)) * np.uint64(0x9E3779B97F4A7C15)
-    key ^= (key >> np.uint64(29)) ^ (bits[:, 1] * np.uint64(0xBF58476D1CE4E5B9))
-    key ^= (key >> np.uint64(31)) ^ (bits[:, 2] * np.uint64(0x94D049BB133111EB))
-    key ^= key >> np.uint64(32)
-    # Twice as many slots as rows: fewer rows collide, and fewer go round again.
-    slots = 2 << max(n - 1, 1).bit_length()
-    slot = (key & np.uint64(slots - 1)).astype(np.intp)
-    owner = np.zeros(slots, np.intp)
-    owner[slot] = np.arange(n)
-    rep = owner.take(slot)
-    alike = bits[:, 0].take(rep) == bits[:, 0]
-    for column in range(1, bits.shape[1]):
-        alike &= bits[:, column].take(rep) == bits[:, column]
-    first = np.flatnonzero(alike & (rep == np.arange(n)))
-    number = np.zeros(n, np.int64)
-    number[first] = np.arange(len(first))
-    group = number.take(rep)
-    if not alike.all():
-        odd = np.flatnonzero(~alike)
+    slots = _slots(len(bits))
+    first, group = group_round_compiled(bits, salt, slots) or _group_round(bits, salt, slots)
+    odd = np.flatnonzero(group < 0)
+    if len(odd):
         if salt < 8:
             head, where, _ = _groups(bits[odd], salt + 1)   # another hash: fewer collide each time
         else:
@@ -249,6 +233,33 @@ def _groups(rows, salt: int = 0):
         group[odd] = len(first) + where.reshape(-1)
         first = np.concatenate([first, odd[head]])
     return first, group, np.bincount(group, minlength=len(first))
+
+
+def _slots(n: int) -> int:
+    """Twice as many slots as rows (at least): fewer rows collide, and fewer go round again."""
+    return 2 << max(n - 1, 1).bit_length()
+
+
+def _group_round(bits, salt: int, slots: int):
+    """One round of :func:`_groups`: (the representatives of the ``slots`` slots that equal
+    themselves, in row order; each row's group, the number of its slot's representative among
+    them, or -1 for a row that differs from it). The specification of ``group_kernel.c``."""
+    n = len(bits)
+    key = (bits[:, 0] + np.uint64(salt)) * np.uint64(0x9E3779B97F4A7C15)
+    key ^= (key >> np.uint64(29)) ^ (bits[:, 1] * np.uint64(0xBF58476D1CE4E5B9))
+    key ^= (key >> np.uint64(31)) ^ (bits[:, 2] * np.uint64(0x94D049BB133111EB))
+    key ^= key >> np.uint64(32)
+    slot = (key & np.uint64(slots - 1)).astype(np.intp)
+    owner = np.zeros(slots, np.intp)
+    owner[slot] = np.arange(n)   # the last row written to a slot represents it
+    rep = owner.take(slot)
+    alike = bits[:, 0].take(rep) == bits[:, 0]
+    for column in range(1, bits.shape[1]):
+        alike &= bits[:, column].take(rep) == bits[:, column]
+    first = np.flatnonzero(rep == np.arange(n))
+    number = np.zeros(n, np.int64)
+    number[first] = np.arange(len(first))
+    return first, np.where(alike, number.take(rep), -1)
 
 
 _CLUSTER_POINTS = 1 << 14  # k-means runs on at most this many distinct normals
