@@ -167,6 +167,8 @@ def remember(library: Path, layout: list, scalars: dict, arrays: dict) -> None:
         nbytes = memoryview(arrays[name]).nbytes
         places[name] = [end, nbytes]
         end += -(-max(nbytes, 1) // _ALIGN) * _ALIGN
+    if end > _RUNS.limit:
+        return   # a run larger than the whole cache would only be written to be pruned
     try:
         header = json.dumps({"library": str(library), "library_stat": _stat(Path(library)), "layout": layout,
                              "scalars": scalars, "arrays": places}).encode()
