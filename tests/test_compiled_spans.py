@@ -28,12 +28,13 @@ def test_the_kernel_is_the_numpy_steps(name, cfg):
     owner[frags.y * width + frags.x] = np.where(rng.random(len(frags.x)) < 0.8, frags.piece, -1)
     dda = dda_setup(cfg, scan.setup, scan.corner_colors)
     edges = span_edges(scan.setup, spans)
-    row, x, pix, uv, gouraud = compiled.shown_spans(scan, spans, owner, dda, edges)
+    row, x, pix, uv, gouraud = compiled.shown_spans(scan, spans, owner, dda)
     keep = owner[frags.y * width + frags.x] == frags.piece
     shown = Fragments(*(getattr(frags, f)[keep] for f in ("row", "piece", "x", "y", "depth")))
     assert np.array_equal(row, shown.row) and np.array_equal(x, shown.x)
     assert np.array_equal(pix, shown.y * width + shown.x)
-    assert np.array_equal(uv, perspective_attribute(scan.setup, spans, shown, scan.corner_uv, edges))
+    # Bit for bit, the signs of zeros too: the kernel makes each span's values in the NumPy steps' order.
+    assert uv.tobytes() == perspective_attribute(scan.setup, spans, shown, scan.corner_uv, edges).tobytes()
     assert np.array_equal(gouraud, dda_colors(cfg, scan.setup, spans, shown, dda))
     assert 0 < len(row) < len(frags.x)
 
@@ -45,5 +46,5 @@ def test_no_span_and_no_shown_fragment():
     spans, _ = rasterize(cfg, scan.setup, scan.size)
     nobody = np.full(32 * 24, -1, np.int32)
     for part in (Spans(*(getattr(spans, f)[:0] for f in ("piece", "y", "x0", "x1"))), spans):
-        row, x, pix, uv, gouraud = compiled.shown_spans(scan, part, nobody, dda, span_edges(scan.setup, part))
+        row, x, pix, uv, gouraud = compiled.shown_spans(scan, part, nobody, dda)
         assert len(row) == len(x) == len(pix) == 0 and uv.shape == (0, 2) and gouraud.shape == (0, 3)

@@ -43,7 +43,7 @@ def linear_spans(setup: Setup, spans: Spans, corner_values, edges=None):
     f0, df = edges if edges is not None else span_edges(setup, spans)
     values = corner_values[spans.piece]
     area = setup.area[spans.piece].astype(np.float64)[:, None]
-    return np.einsum("rk,rkc->rc", f0, values) / area, np.einsum("rk,rkc->rc", df, values) / area
+    return _weighted(f0, values) / area, _weighted(df, values) / area
 
 
 def linear_attribute(setup: Setup, spans: Spans, frags: Fragments, corner_values, edges=None):
@@ -60,7 +60,16 @@ def perspective_spans(setup: Setup, spans: Spans, corner_values, edges=None):
     f0, df = edges if edges is not None else span_edges(setup, spans)
     inv_w = 1.0 / setup.w[spans.piece]
     values = np.concatenate([corner_values[spans.piece], np.ones((len(spans.piece), 3, 1))], axis=2)
-    return np.einsum("rk,rkc->rc", f0 * inv_w, values), np.einsum("rk,rkc->rc", df * inv_w, values), True
+    return _weighted(f0 * inv_w, values), _weighted(df * inv_w, values), True
+
+
+def _weighted(weights, values):
+    """``Σ_k weights[r, k] · values[r, k, c]`` (R, C), summed k = 0, 1, 2 in this order, each
+    step rounded: the order the span kernel (``span_kernel.c``) sums in."""
+    out = weights[:, 0, None] * values[:, 0]
+    out += weights[:, 1, None] * values[:, 1]
+    out += weights[:, 2, None] * values[:, 2]
+    return out
 
 
 def perspective_attribute(setup: Setup, spans: Spans, frags: Fragments, corner_values, edges=None):

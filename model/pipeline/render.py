@@ -69,19 +69,25 @@ class Frame:
     corner_colors: np.ndarray  # (S, 3, 3) Gouraud colour of each piece corner
     stats: dict
     timings: dict
-    edges: tuple = ()
+    edges: tuple | None = None   # the spans' edges (interpolate.span_edges), None until needed
 
     @property
     def cfg(self) -> EngineConfig:
         return self.prepared.cfg
 
+    def span_edges(self) -> tuple:
+        """The spans' edges (``interpolate.span_edges``), made on first use."""
+        if self.edges is None:
+            self.edges = span_edges(self.setup, self.spans)
+        return self.edges
+
     def weights(self) -> np.ndarray:
         """Perspective-correct barycentrics (N, 3) of each fragment over its input triangle."""
-        return perspective_attribute(self.setup, self.spans, self.fragments, self.setup.weights, self.edges)
+        return perspective_attribute(self.setup, self.spans, self.fragments, self.setup.weights, self.span_edges())
 
     def gouraud(self) -> np.ndarray:
         """The exact screen-linear Gouraud colour (N, 3) (the float rendering's)."""
-        return linear_attribute(self.setup, self.spans, self.fragments, self.corner_colors, self.edges)
+        return linear_attribute(self.setup, self.spans, self.fragments, self.corner_colors, self.span_edges())
 
 
 @dataclass
@@ -232,10 +238,11 @@ def _piece_corners(setup: Setup, values):
 
 def frame_part(scan: Scan, spans: Spans, frags: Fragments, stats=None, timings=None, uv=None, edges=None) -> Frame:
     """The :class:`Frame` of some of a scan's fragments (``frags.row`` indexes ``spans``);
-    ``uv`` and ``edges``, if at hand, are their texture coordinates and the spans' edges."""
-    edges = span_edges(scan.setup, spans) if edges is None else edges
+    ``uv`` and ``edges``, if at hand, are their texture coordinates and the spans' edges
+    (made here only if the texture coordinates need them)."""
     source = scan.setup.source.take(frags.piece)
     if uv is None:
+        edges = span_edges(scan.setup, spans) if edges is None else edges
         uv = perspective_attribute(scan.setup, spans, frags, scan.corner_uv, edges)
     return Frame(scan.prepared, scan.view, scan.size, scan.setup, spans, frags, source, uv, scan.corner_colors,
                  dict(scan.stats) if stats is None else stats, timings or {}, edges)

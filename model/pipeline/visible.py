@@ -33,7 +33,7 @@ import numpy as np
 
 from gbump.model.pipeline import workers
 from gbump.model.pipeline.color_dda import dda_max_steps, dda_setup
-from gbump.model.pipeline.compiled_spans import shown_spans
+from gbump.model.pipeline.compiled_spans import pieces, shown_spans
 from gbump.model.pipeline.interpolate import span_edges
 from gbump.model.pipeline.raster import Fragments, Spans, depth_buffer, raster_batches, row_bands
 from gbump.model.pipeline.render import (RenderResult, add_time, build_frame, frame_part, render_frame, scan_frame,
@@ -93,8 +93,10 @@ def render_visible(prepared, size, skip: bool = False, progress=None, keep: bool
     # triangle records, which the parts need only for the stage itself.
     ready = Future()
 
+    per_piece = pieces(scan) if skip else None   # what the span kernel reads of each piece, once
+
     def shade(batch):
-        return _shade(scan, ready, rank, dda, stage, image, owner, zbuf, batch, keep, skip)
+        return _shade(scan, ready, rank, dda, stage, image, owner, zbuf, batch, keep, per_piece)
 
     parallel = len(batches) > 1 and workers.jobs() > 1
     running = [workers.pool().submit(shade, batch) for batch in batches] if parallel else []
@@ -201,19 +203,21 @@ def _parts(spans):
     return [Spans(*(getattr(spans, f)[a:b] for f in ("piece", "y", "x0", "x1"))) for a, b in zip(bounds[:-1], bounds[1:])]
 
 
-def _shade(scan, ready, rank, dda, stage, image, owner, zbuf, batch, kept, compiled):
+def _shade(scan, ready, rank, dda, stage, image, owner, zbuf, batch, kept, per_piece):
     """Colours, pixels and pieces (``kept``; else empty), shaded fragments per stream
     triangle (the first of the part's triangles and the counts from there on) and
     (stream, fragment) seconds of one batch's visible fragments, whose
     colours are written into ``image``. ``ready`` is the future of the stream's triangle
-    records, waited for once the part's own records are made; ``compiled``: the shown
-    fragments and their attributes come from the span kernel (``compiled_spans.py``)."""
+    records, waited for once the part's own records are made; with ``per_piece``, the span
+    kernel's :func:`~gbump.model.pipeline.compiled_spans.pieces`, the shown fragments and
+    their attributes come from the kernel (``compiled_spans.py``)."""
     start = time.perf_counter()
     width = scan.size[0]
     spans = batch
-    edges = span_edges(scan.setup, spans)
-    shown = shown_spans(scan, spans, owner, dda, edges) if compiled else None
+    shown = shown_spans(scan, spans, owner, dda, per_piece) if per_piece is not None else None
+    edges = None   # the kernel makes the spans' edges itself
     if shown is None:
+        edges = span_edges(scan.setup, spans)
         # Every pixel of the batch's spans, in the rasterizer's order; a piece covers a pixel once,
         # so the one that shows is the one its pixel's last writer names (which passed the early test).
         count = spans.x1 - spans.x0 + 1
