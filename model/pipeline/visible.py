@@ -13,8 +13,10 @@ image, are those of the full stream bit for bit (``tests/test_visible.py``).
 Both passes use the pool's threads (``workers.py``): the rasterizer one band
 of rows per thread (a pixel's early test sees that pixel's fragments alone),
 the shading one part per task, whose fragment records are made while this
-thread makes the triangle records. With ``skip`` the stage is the compiled
-one (``model/spec/compiled_stage.py``).
+thread makes the triangle records. This thread makes the float bump states
+of every triangle a piece comes from while the pool rasterizes (a
+triangle's record is its own; the drawn triangles' are picked out after).
+With ``skip`` the stage is the compiled one (``model/spec/compiled_stage.py``).
 
 Peak memory is the depth buffer, the last-writer buffer and the image (4 + 4
 + 6 bytes a pixel), one part's working set on each thread, and each span's
@@ -71,9 +73,13 @@ def render_visible(prepared, size, skip: bool = False, progress=None, keep: bool
     start = time.perf_counter()
     scan = scan_frame(prepared, size)
     start = add_time(timings, "geometry", start)
-    # The colour DDA's set-up is made here while the pool rasterizes.
-    zbuf, owner, per_source, steps, batches, dda = _last_writers(
-        scan, progress, lambda: dda_setup(cfg, scan.setup, scan.corner_colors))
+    # While the pool rasterizes, this thread makes the colour DDA's set-up and the float bump
+    # states of every triangle a piece comes from (each triangle's record is its own: those of
+    # the triangles drawn are picked out once the raster knows them).
+    candidates = np.flatnonzero(np.bincount(scan.setup.source, minlength=len(prepared.geometry.triangles)))
+    zbuf, owner, per_source, steps, batches, (dda, float_candidates) = _last_writers(
+        scan, progress, lambda: (dda_setup(cfg, scan.setup, scan.corner_colors),
+                                 float_triangles(prepared, scan.view, candidates)))
     used = np.flatnonzero(per_source)
     rank = np.cumsum(per_source > 0) - 1
     stats = dict(scan.stats)
@@ -102,7 +108,7 @@ def render_visible(prepared, size, skip: bool = False, progress=None, keep: bool
     running = [workers.pool().submit(shade, batch) for batch in batches] if parallel else []
     made = time.perf_counter()
     try:
-        tri, tables, palette = fixed_triangles(prepared, float_triangles(prepared, scan.view, used), used)
+        tri, tables, palette = fixed_triangles(prepared, float_candidates[np.searchsorted(candidates, used)], used)
         reference = FragmentStream(cfg, tri, np.zeros(0, fragment_dtype(cfg)), tables, palette)
         stream, cull = cull_frame_lights(scan, reference, used) if skip else (reference, None)
     except BaseException as e:
