@@ -4,7 +4,7 @@ A :class:`Kernel` names a C source file beside the module that uses it and
 the one function it exports, which takes a pointer to a struct. The source
 is compiled by the system's C compiler (``$CC``, else ``cc``) into the cache
 (``gbump.model.cache``, kind ``kernels``), named by the digest of the
-source, the flags and the compiler, and loaded once per process; without a
+source, the flags, the compiler and the processor, and loaded once per process; without a
 compiler, or if the build fails, :meth:`Kernel.entry` is None and the caller
 takes its NumPy path, which gives the same result. ctypes releases the GIL
 during the call, so the pool's threads run kernels side by side.
@@ -12,7 +12,11 @@ during the call, so the pool's threads run kernels side by side.
 Every kernel is a fast path proven equal to the NumPy code it replaces by
 tests; the flags keep the arithmetic NumPy's: ``-fwrapv`` (signed integers
 wrap as int64 arrays do) and ``-ffp-contract=off`` (no fused multiply-adds:
-each float operation rounds as NumPy's does).
+each float operation rounds as NumPy's does; without ``-ffast-math`` the
+compiler reorders no float operation, so ``-O3``'s vector code rounds as
+the scalar code does). ``-march=native`` builds for this machine's
+processor, so the processor's name and features are part of the digest: a
+cache shared with another kind of machine builds its own.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ from gbump.model import cache
 
 __all__ = ["Kernel", "FLAGS"]
 
-FLAGS = ("-O2", "-std=c99", "-fPIC", "-shared", "-fwrapv", "-ffp-contract=off")
+FLAGS = ("-O3", "-march=native", "-std=c99", "-fPIC", "-shared", "-fwrapv", "-ffp-contract=off")
 
 
 class Kernel:
@@ -61,7 +65,7 @@ class Kernel:
         compiler = os.environ.get("CC") or "cc"
         if shutil.which(compiler) is None:
             return None
-        key = cache.digest(self.source.read_bytes(), FLAGS, compiler)[:16]
+        key = cache.digest(self.source.read_bytes(), FLAGS, compiler, _processor())[:16]
         folder = cache.cache_dir("kernels")
         target = folder / f"{self.source.stem}-{key}.so"
         if target.is_file():
@@ -78,3 +82,15 @@ class Kernel:
         except (OSError, subprocess.SubprocessError):
             return None
         return target
+
+
+def _processor() -> str:
+    """This machine's processor, as ``-march=native`` sees it: its name and feature flags."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            lines = [line for line in f if line.startswith(("model name", "flags", "Features", "CPU part"))]
+        return "".join(dict.fromkeys(lines))
+    except OSError:
+        import platform
+
+        return f"{platform.machine()} {platform.processor()}"
