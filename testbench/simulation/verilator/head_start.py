@@ -90,9 +90,9 @@ class _Started:
                    for name, (offset, nbytes) in self.places.items()}
         n, color_words = self.scalars["n_frags"], self.layout[2]
         self.colors = (ctypes.c_uint32 * max(n * color_words, 1))()
+        pointers = {name: ctypes.cast(buffers[name], kind) for name, (kind, _) in harness_run.ARRAYS.items()}
         record = harness_run.run_type(self.layout[7])(
-            **self.scalars, **{name: ctypes.cast(buffers[name], kind) for name, (kind, _) in harness_run.ARRAYS.items()},
-            color_words=ctypes.cast(self.colors, harness_run.U32), frags_ready=n)
+            **self.scalars, **pointers, color_words=ctypes.cast(self.colors, harness_run.U32), frags_ready=n)
         self.run = harness_run.HarnessRun(self.lib, record, keep=(self.map, buffers, self.colors)).start()
 
     def _check_bounds(self) -> None:
