@@ -89,6 +89,10 @@ def _run(args) -> tuple[int, str | None]:
 def cli() -> NoReturn:
     """The ``gbump`` command: :func:`main` on the process's arguments, then the process ends."""
     if sys.argv[1:2] == ["cosim"]:
+        # The simulator keeps a core of its own beside the model. NumPy's BLAS, not loaded yet,
+        # would start a thread per core that spins now and then beside it, for no work:
+        # co-simulation multiplies no large matrices.
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
         # A repeated co-simulation's RTL run starts now, on the cached words of the last run of
         # these words, while the rest loads; the engine checks it before it takes it over.
         from gbump.testbench.simulation.verilator import head_start

@@ -6,15 +6,10 @@ import json
 import os
 from pathlib import Path
 
-# The simulator keeps a core of its own beside the model (run() below). NumPy's BLAS would
-# start a thread per core that spins at start-up and now and then beside it, for no work:
-# co-simulation multiplies no large matrices. This holds only if NumPy is not loaded yet.
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-
-import numpy as np  # noqa: E402
+import numpy as np
 
 from gbump.common import add_config_option, compare_lines, config_from_args, parse_stream_size
-from gbump.testbench.simulation.cosim import ENGINES  # noqa: E402
+from gbump.testbench.simulation.cosim import ENGINES
 
 NAME = "cosim"
 HELP = "co-verify: the model's frame and the RTL's frame of a scene must be equal, pixel for pixel"

@@ -25,7 +25,7 @@ from gbump.model.config import EngineConfig
 from gbump.model.spec.fixedpoint import round_shift
 from gbump.model.pipeline.raster import Fragments, Setup, Spans
 
-__all__ = ["dda_setup", "dda_rows", "dda_colors", "dda_max_steps"]
+__all__ = ["dda_setup", "dda_colors", "dda_max_steps"]
 
 
 def dda_setup(cfg: EngineConfig, setup: Setup, corner_colors):
@@ -54,17 +54,12 @@ def dda_max_steps(setup: Setup, spans: Spans) -> int:
     return int(((spans.x1 - setup.px0[p]) + (spans.y - setup.py0[p])).max())
 
 
-def dda_rows(setup: Setup, spans: Spans, dda):
-    """Per span, component-major (3, R): the DDA's value at its first pixel and its step along x."""
+def dda_colors(cfg: EngineConfig, setup: Setup, spans: Spans, frags: Fragments, dda) -> np.ndarray:
+    """Gouraud colour codes (N, 3) of the fragments: per span its start, then x steps."""
     start, gx, gy = dda
     p = spans.piece
     row_start = start[p] + (spans.x0 - setup.px0[p])[:, None] * gx[p] + (spans.y - setup.py0[p])[:, None] * gy[p]
-    return np.ascontiguousarray(row_start.T), np.ascontiguousarray(gx[p].T)
-
-
-def dda_colors(cfg: EngineConfig, setup: Setup, spans: Spans, frags: Fragments, dda) -> np.ndarray:
-    """Gouraud colour codes (N, 3) of the fragments: per span its start, then x steps."""
-    row_start, row_gx = dda_rows(setup, spans, dda)
+    row_start, row_gx = np.ascontiguousarray(row_start.T), np.ascontiguousarray(gx[p].T)
     offset = frags.x - spans.x0.take(frags.row)
     value = np.empty((3, len(frags.x)), dtype=np.int64)
     for c in range(3):

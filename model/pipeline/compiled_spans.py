@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from gbump.model.compiled import Kernel
-from gbump.model.pipeline.interpolate import divided
+from gbump.model.pipeline.interpolate import divided, screen_linear
 
 __all__ = ["shown_spans", "pieces", "SOURCE"]
 
@@ -43,10 +43,9 @@ _LINEAR, _PERSPECTIVE = 1, 2
 def pieces(scan):
     """What the kernel reads of every piece of ``scan``, made once a frame: (mode, arrays)."""
     setup = scan.setup
-    linear = bool(np.all(setup.w == setup.w[:, :1]))   # interpolate.perspective_spans' test
     as_float = (lambda a: np.ascontiguousarray(a, dtype=np.float64))
     as_int = (lambda a: np.ascontiguousarray(a, dtype=np.int64))
-    return (_LINEAR if linear else _PERSPECTIVE,
+    return (_LINEAR if screen_linear(setup) else _PERSPECTIVE,
             (*(as_int(e) for e in (setup.edge_a, setup.edge_b, setup.edge_c)), as_float(scan.corner_uv),
              as_float(setup.area), as_float(setup.w), as_int(setup.px0), as_int(setup.py0)))
 

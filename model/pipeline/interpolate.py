@@ -13,8 +13,8 @@ import numpy as np
 
 from gbump.model.pipeline.raster import Fragments, Setup, Spans
 
-__all__ = ["span_edges", "linear_spans", "linear_attribute", "perspective_spans", "perspective_attribute",
-           "divided"]
+__all__ = ["span_edges", "screen_linear", "linear_spans", "linear_attribute", "perspective_spans",
+           "perspective_attribute", "divided"]
 
 
 def span_edges(setup: Setup, spans: Spans):
@@ -55,12 +55,18 @@ def perspective_spans(setup: Setup, spans: Spans, corner_values, edges=None):
     """``(start, step, divide)``: per span (R, C'), what :func:`perspective_attribute` expands
     along x; with ``divide`` the last column is the denominator the others are divided by,
     without it (equal w at every corner) the columns are the screen-linear values."""
-    if np.all(setup.w == setup.w[:, :1]):
+    if screen_linear(setup):
         return (*linear_spans(setup, spans, corner_values, edges), False)
     f0, df = edges if edges is not None else span_edges(setup, spans)
     inv_w = 1.0 / setup.w[spans.piece]
     values = np.concatenate([corner_values[spans.piece], np.ones((len(spans.piece), 3, 1))], axis=2)
     return _weighted(f0 * inv_w, values), _weighted(df * inv_w, values), True
+
+
+def screen_linear(setup: Setup) -> bool:
+    """Every piece has equal w at its corners (an orthographic view): the perspective-correct
+    value is the screen-linear one."""
+    return bool(np.all(setup.w == setup.w[:, :1]))
 
 
 def _weighted(weights, values):

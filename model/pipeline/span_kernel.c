@@ -22,7 +22,7 @@ typedef struct {
     const int32_t *owner;                     /* (height · width) */
     /* Each span's attribute start and step, and the DDA's, are made here from the pieces'
      * values, as interpolate.linear_spans or perspective_spans (mode 1 or 2) and
-     * color_dda.dda_rows make them. */
+     * color_dda.dda_colors make them. */
     int64_t mode;                             /* 1: screen-linear, 2: perspective-correct */
     int64_t half;                             /* raster.Setup.half */
     const int64_t *edge_a, *edge_b, *edge_c;  /* (pieces, 3) */
@@ -48,7 +48,7 @@ static double weighted(const double *a, const double *v, int64_t stride) {
  * (interpolate.span_edges: in integers, then as doubles); its attribute values there and
  * their step (linear_spans: the weighted corners over the area; perspective_spans: the
  * corners weighted by the edges over w, the last component the denominator); and the
- * DDA's (dda_rows). */
+ * DDA's (color_dda.dda_colors' start and step of a span). */
 static void span_setup(const GbumpSpans *s, int64_t r, double *start, double *step, int64_t *dstart,
                        int64_t *dstep) {
     const int64_t p = s->piece[r];

@@ -182,7 +182,7 @@ enum Counter {
 // Return codes of gbump_run (gbump.testbench.simulation.verilator.engine names them).
 enum Status { OK = 0, DEADLOCK = 1, EXTRA_COLOR = 2, STATE_PROTOCOL = 3, LAYOUT = 4, CANCELLED = 5 };
 
-// One run's inputs and outputs; the ctypes twin is in engine.py.
+// One run's inputs and outputs; the ctypes twin is harness_run.run_type.
 struct GbumpRun {
     uint64_t n_frags, n_states, n_loads;
     const uint32_t* frag_words;      // n_frags x FRAG_WORDS
