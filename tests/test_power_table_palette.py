@@ -103,12 +103,9 @@ def test_palette_of_repeated_and_distinct_normals_as_by_whole_rows():
     assert np.array_equal(pal.indices.reshape(-1), encode_normals(centres, flat))
 
 
-@pytest.mark.parametrize("seed", range(3))
-def test_the_nearest_entry_by_cells_is_the_nearest_by_every_dot_product(seed):
+def _cell_test_points(seed):
     # Clustered and spread normals, both hemispheres, grazing ones, and points halfway between two
     # entries (exact ties), against palettes with repeated entries (as padding makes them).
-    from gbump.model.spec.palette import _SAFE_LEAD, _nearest_by_cells
-
     rng = np.random.default_rng(seed)
     centres = rng.normal(size=(40, 3)) * [1, 1, 3]
     centres = np.vstack([centres, centres[:3]])
@@ -118,6 +115,18 @@ def test_the_nearest_entry_by_cells_is_the_nearest_by_every_dot_product(seed):
                         centres[rng.integers(0, 43, 3000)] + centres[rng.integers(0, 43, 3000)]])
     points = points[np.linalg.norm(points, axis=1) > 1e-6]
     points /= np.linalg.norm(points, axis=1, keepdims=True)
+    return centres, points
+
+
+@pytest.mark.parametrize("path", ["compiled", "numpy"])
+@pytest.mark.parametrize("seed", range(3))
+def test_the_nearest_entry_by_cells_is_the_nearest_by_every_dot_product(seed, path, monkeypatch):
+    import gbump.model.spec.palette as palette
+    from gbump.model.spec.palette import _SAFE_LEAD, _nearest_by_cells
+
+    if path == "numpy":
+        monkeypatch.setattr(palette, "nearest_compiled", lambda *args: None)
+    centres, points = _cell_test_points(seed)
     best, lead = _nearest_by_cells(centres, points)
     dots = points @ centres.T
     order = np.sort(dots, axis=1)
@@ -128,6 +137,39 @@ def test_the_nearest_entry_by_cells_is_the_nearest_by_every_dot_product(seed):
     assert np.all(true_lead[safe] > _SAFE_LEAD - 1e-12)
     assert np.all(lead[~safe] <= _SAFE_LEAD) and np.all(true_lead[~safe] <= 2 * _SAFE_LEAD + 1e-12)
     assert 0 < np.count_nonzero(~safe) < len(points) // 5
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_compiled_nearest_search_is_the_numpy_search(seed, monkeypatch):
+    # The same best entries wherever either trusts its lead, and the same points left to the full
+    # search. Where an entry trails by less than the margin it is a candidate of both, and the leads
+    # differ by rounding only; a farther one may be a candidate of one only (either is exact).
+    import gbump.model.spec.palette as palette
+    from gbump.model.spec.palette import _SAFE_LEAD, _nearest_by_cells
+
+    centres, points = _cell_test_points(seed)
+    compiled = _nearest_by_cells(centres, points)
+    if palette.nearest_compiled(centres, points[:1], np.zeros((len(centres),) * 2), 1, 0.0) is None:
+        pytest.skip("no C compiler")
+    monkeypatch.setattr(palette, "nearest_compiled", lambda *args: None)
+    specified = _nearest_by_cells(centres, points)
+    trusted = (compiled[1] > _SAFE_LEAD) | (specified[1] > _SAFE_LEAD)
+    assert np.array_equal(compiled[1] > _SAFE_LEAD, specified[1] > _SAFE_LEAD)
+    assert np.array_equal(compiled[0][trusted], specified[0][trusted])
+    near = specified[1] <= palette._CELL_MARGIN
+    assert np.array_equal(compiled[1] <= palette._CELL_MARGIN, near) and np.count_nonzero(near) > 100
+    assert np.allclose(compiled[1][near], specified[1][near], rtol=0, atol=1e-14)
+
+
+def test_the_column_steps_are_numpys_row_steps():
+    # _unit and _dot_rows equal, bit for bit, the NumPy expressions they stand for.
+    from gbump.model.spec.palette import _dot_rows, _unit
+
+    rng = np.random.default_rng(5)
+    rows = rng.normal(size=(100_001, 3)) * np.exp(rng.uniform(-30, 30, (100_001, 1)))
+    assert _unit(rows).tobytes() == (rows / np.linalg.norm(rows, axis=1, keepdims=True)).tobytes()
+    entries, index = rng.normal(size=(256, 3)), rng.integers(0, 256, len(rows))
+    assert _dot_rows(rows, entries, index).tobytes() == np.einsum("ij,ij->i", rows, entries[index]).tobytes()
 
 
 def test_the_row_order_is_the_lexical_order():
@@ -161,13 +203,14 @@ def test_the_compiled_grouping_round_is_the_numpy_round(seed, n, values, slot_bi
 
 
 @pytest.mark.parametrize("pattern", ["sphere-caps", "mexican-hat", "bricks"])
-def test_the_palette_with_the_compiled_grouping_is_the_numpy_palette(pattern, monkeypatch):
+def test_the_palette_with_the_compiled_kernels_is_the_numpy_palette(pattern, monkeypatch):
     from gbump.model.scene.heightfield import height_field, normals_from_heights
     import gbump.model.spec.palette as palette
 
     normals = normals_from_heights(height_field(pattern, 192, 160, {}, "bump"))
     compiled = build_palette(EngineConfig(), normals)
     monkeypatch.setattr(palette, "group_round_compiled", lambda *args: None)
+    monkeypatch.setattr(palette, "nearest_compiled", lambda *args: None)
     specified = build_palette(EngineConfig(), normals)
     assert compiled.normals.tobytes() == specified.normals.tobytes()
     assert np.array_equal(compiled.codes, specified.codes) and np.array_equal(compiled.indices, specified.indices)

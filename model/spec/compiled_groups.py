@@ -5,7 +5,7 @@ salt)`` in ``palette.py`` (the specification) returns, or None where no C
 compiler is at hand. A 4096² map's round is a dozen NumPy passes over 16.7 M
 rows, five of them random gathers through a table of 2^25 slots, bound by the
 memory's latency (2.3 to 3.2 s of a 5 s palette build); the kernel makes
-three passes, each row's hash in registers. Built on first use by the system's
+four passes, with several of the table's slots fetched at once. Built on first use by the system's
 C compiler and loaded with ctypes (``gbump.model.compiled``).
 """
 

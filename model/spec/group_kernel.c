@@ -7,9 +7,10 @@
  * rows equal to their representative, numbers the representatives that are
  * equal to themselves in row order, and gives each marked row its
  * representative's number. NumPy makes a dozen passes over the rows and five
- * random gathers; here it is three passes, two of them through the table: the same
- * hash, the same slots, the same last writer, the same numbers. Unsigned arithmetic wraps as NumPy's uint64
- * does. */
+ * random gathers; here it is one pass for the slots and three more, two of them
+ * through the table, which fetch the slots of rows ahead while they work: the
+ * same hash, the same slots, the same last writer, the same numbers. Unsigned
+ * arithmetic wraps as NumPy's uint64 does. */
 
 #include <stdint.h>
 
@@ -32,16 +33,28 @@ static uint64_t slot_of(const uint64_t *row, uint64_t salt, uint64_t mask) {
     return key & mask;
 }
 
+/* Rows ahead whose table slot is fetched while this one's is used: the table is far larger than
+ * the caches, and each row's slot is a random one, so the passes wait on the memory's latency
+ * unless several fetches are under way at once. */
+#define AHEAD 16
+
 int gbump_group_round(struct gbump_group_round *g) {
     const uint64_t mask = (uint64_t)g->slots - 1;
     const uint64_t *rows = g->rows;
-    int64_t *group = g->group;
-    for (int64_t i = 0; i < g->n; ++i) g->owner[slot_of(rows + 3 * i, g->salt, mask)] = i;
+    int64_t *group = g->group, *owner = g->owner;
+    const int64_t n = g->n;
+    /* The first pass keeps each row's slot in `group`, which the second pass overwrites. */
+    for (int64_t i = 0; i < n; ++i) group[i] = (int64_t)slot_of(rows + 3 * i, g->salt, mask);
+    for (int64_t i = 0; i < n; ++i) {
+        if (i + AHEAD < n) __builtin_prefetch(owner + group[i + AHEAD], 1);
+        owner[group[i]] = i;
+    }
     /* A representative equal to itself gets the next number: its row comes first in its
      * group. Every other row keeps its representative's index, as -2 - index, for the last pass. */
     int64_t groups = 0;
-    for (int64_t i = 0; i < g->n; ++i) {
-        const int64_t rep = g->owner[slot_of(rows + 3 * i, g->salt, mask)];
+    for (int64_t i = 0; i < n; ++i) {
+        if (i + AHEAD < n) __builtin_prefetch(owner + group[i + AHEAD], 0);
+        const int64_t rep = owner[group[i]];
         if (rep == i) {
             g->first[groups] = i;
             group[i] = groups++;
@@ -49,7 +62,12 @@ int gbump_group_round(struct gbump_group_round *g) {
             group[i] = -2 - rep;
         }
     }
-    for (int64_t i = 0; i < g->n; ++i) {
+    for (int64_t i = 0; i < n; ++i) {
+        if (i + AHEAD < n && group[i + AHEAD] < 0) {
+            const int64_t ahead = -2 - group[i + AHEAD];
+            __builtin_prefetch(rows + 3 * ahead, 0);
+            __builtin_prefetch(group + ahead, 0);
+        }
         if (group[i] < 0) {
             const int64_t rep = -2 - group[i];
             const uint64_t *row = rows + 3 * i, *other = rows + 3 * rep;

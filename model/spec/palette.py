@@ -18,6 +18,7 @@ from gbump.model.errors import GbumpError
 from gbump.model.interrupt import at_once
 from gbump.model.progress import shown
 from gbump.model.spec.compiled_groups import group_round_compiled
+from gbump.model.spec.compiled_nearest import nearest_compiled
 from gbump.model.spec.fixedpoint import signed_code
 
 __all__ = ["Palette", "build_palette", "encode_normals"]
@@ -64,21 +65,7 @@ def build_palette(cfg: EngineConfig, normal_map, iterations: int = 24, seed: int
     raw = np.asarray(normal_map, dtype=np.float64).reshape(-1, 3)
     if len(raw) == 0 or not np.all(np.isfinite(raw)):
         raise GbumpError("normal map for the palette is empty or holds NaN/infinite values")
-    # Every per-normal step runs once per distinct normal (bit for bit; a 4096² map of sphere
-    # caps has 20 times fewer), and ``texel`` spreads the results back to the texels exactly.
-    unique, texel, counts = _groups(np.ascontiguousarray(raw).view(np.uint64))
-    flat = raw[unique]
-    flat = flat / np.linalg.norm(flat, axis=1, keepdims=True)
-    # The distinct normals at 1e-9: ``np.round(flat, 9)`` is rint(flat·1e9)/1e9, so equal
-    # rounded rows are equal integer rows (−0 and 0 alike, as np.unique compares them).
-    steps = np.rint(flat * 1e9).astype(np.int64)
-    first, group, _ = _groups(steps.view(np.uint64))
-    weights = np.bincount(group, weights=counts, minlength=len(first)).astype(np.int64)
-    order = _row_order(steps[first])   # np.unique's order: by x, then y, then z
-    # A member's own rounding, whose zeros keep their sign (np.unique keeps one member's row).
-    distinct = np.round(flat[first[order]], 9)
-    weights = weights[order]
-    distinct = distinct / np.linalg.norm(distinct, axis=1, keepdims=True)
+    points, texel, group, first, weights, distinct = _distinct(raw)
     size = cfg.palette_entries
     keep_flat = bool(np.any(distinct @ _UNPERTURBED > 1 - 1e-12))
     if len(distinct) <= size:
@@ -90,9 +77,9 @@ def build_palette(cfg: EngineConfig, normal_map, iterations: int = 24, seed: int
         others = centres[centres @ _UNPERTURBED < 1 - 1e-12]
         centres = np.vstack([_UNPERTURBED, others])[:size]
     padded = np.vstack([centres, np.repeat(centres[:1], size - len(centres), axis=0)])
-    index = _encode_groups(padded, flat, first, group)
-    cos = np.clip(np.einsum("ij,ij->i", flat, padded[index]), -1.0, 1.0)
-    index, angles = index.take(texel), np.degrees(np.arccos(cos)).take(texel)
+    index = _encode_groups(padded, points, first, group)
+    angles = np.degrees(np.arccos(np.clip(_dot_rows(points, padded, index), -1.0, 1.0)))
+    index, angles = index.take(texel), angles.take(texel)
     dtype = np.uint8 if size <= 256 else np.uint16
     return Palette(
         normals=padded,
@@ -101,6 +88,53 @@ def build_palette(cfg: EngineConfig, normal_map, iterations: int = 24, seed: int
         mean_error_deg=float(angles.mean()),
         max_error_deg=float(angles.max()),
     )
+
+
+def _distinct(raw):
+    """The distinct normals of the (n, 3) ``raw`` normals, as the palette weighs them: each normal
+    made unit and rounded to 1e-9, equal rounded rows counted once (−0 and 0 alike).
+
+    Returns ``(points, texel, group, first, weights, distinct)``: the unit normals of the map's
+    distinct rows and each row's point (``texel``), each point's group of points that round
+    alike (``group``) and a point of each group (``first``); then, in order of the rounded x,
+    then y, then z (``np.unique``'s order), how many rows each group stands for (``weights``)
+    and its rounding made unit again (``distinct``).
+    """
+    # Every per-normal step runs once per distinct row (bit for bit; a 4096² map of sphere
+    # caps has 20 times fewer), and ``texel`` spreads the results back to the rows exactly.
+    unique, texel, counts = _groups(np.ascontiguousarray(raw).view(np.uint64))
+    points = _unit(raw[unique])
+    # ``np.round(points, 9)`` is rint(points·1e9)/1e9, so equal rounded rows are equal integer
+    # rows (−0 and 0 alike, as np.unique compares them).
+    steps = np.rint(points * 1e9).astype(np.int64)
+    first, group, _ = _groups(steps.view(np.uint64))
+    weights = np.bincount(group, weights=counts, minlength=len(first)).astype(np.int64)
+    order = _row_order(steps[first])   # np.unique's order: by x, then y, then z
+    # A member's own rounding, whose zeros keep their sign (np.unique keeps one member's row).
+    distinct = _unit(np.round(points[first[order]], 9))
+    return points, texel, group, first, weights[order], distinct
+
+
+def _unit(rows):
+    """``rows / np.linalg.norm(rows, axis=1, keepdims=True)`` in half the time, with the same
+    arithmetic: the norm sums x², y² and z² in that order, here into one array in place."""
+    rows = np.asarray(rows, dtype=np.float64)
+    x, y, z = rows.T
+    norm = x * x
+    norm += y * y
+    norm += z * z
+    np.sqrt(norm, out=norm)
+    return np.divide(rows, norm[:, None], out=np.empty_like(rows))
+
+
+def _dot_rows(points, entries, index):
+    """``np.einsum("ij,ij->i", points, entries[index])`` a column at a time, without the gathered
+    rows: einsum sums the three products as (x + z) + y, and so does this."""
+    x, y, z = points.T
+    dot = x * entries[:, 0].take(index)
+    dot += z * entries[:, 2].take(index)
+    dot += y * entries[:, 1].take(index)
+    return dot
 
 
 # Normals that round alike differ by at most 1e-9 a component, their dot products with a unit
@@ -143,6 +177,13 @@ def _nearest_by_cells(centres, points):
     those are weighed per point.
     """
     g = int(np.clip(np.sqrt(len(points) / (2 * _CELL_POINTS)), 1, 2048))
+    gram = centres @ centres.T
+    square = np.diag(gram)
+    # |b − c| between every two entries (rounding is far inside the margin).
+    apart = np.sqrt(np.maximum(square[:, None] + square[None, :] - 2 * gram, 0.0))
+    compiled = nearest_compiled(centres, points, apart, g, _CELL_MARGIN)
+    if compiled is not None:
+        return compiled
     ix = np.clip(((points[:, 0] + 1.0) * (g / 2)).astype(np.intp), 0, g - 1)
     iy = np.clip(((points[:, 1] + 1.0) * (g / 2)).astype(np.intp), 0, g - 1)
     cell = (ix * g + iy) * 2 + (points[:, 2] < 0)
@@ -155,10 +196,6 @@ def _nearest_by_cells(centres, points):
     stand = points[member[occupied]]
     spread = np.zeros(len(occupied))
     np.maximum.at(spread, of, np.linalg.norm(points - stand.take(of, axis=0), axis=1))
-    gram = centres @ centres.T
-    square = np.diag(gram)
-    # |b − c| between every two entries (rounding is far inside the margin).
-    apart = np.sqrt(np.maximum(square[:, None] + square[None, :] - 2 * gram, 0.0))
     candidate = np.empty((len(occupied), len(centres)), bool)
     step = max(_CELL_CHUNK // len(centres), 1)
     for a in range(0, len(occupied), step):
