@@ -29,7 +29,7 @@ from gbump.model.pipeline.clipping import clip_triangles
 from gbump.model.config import EngineConfig
 
 __all__ = ["Setup", "Spans", "Fragments", "setup_triangles", "join_setups", "depth_buffer", "raster_batches",
-           "rasterize", "row_bands", "coverage", "span_bounds", "window_coords"]
+           "rasterize", "row_bands", "coverage", "span_bounds", "depth_slopes", "window_coords"]
 
 _BATCH_AREA = 1 << 21  # candidate pixels per rasterization pass
 
@@ -327,12 +327,16 @@ def _raster_rows(cfg, setup, piece, py):
     return spans, Fragments(row, piece.take(row), lo.take(row) + offset, py.take(row), depth)
 
 
+def depth_slopes(setup: Setup):
+    """Each piece's window z per doubled sub-pixel unit along x and along y."""
+    area = setup.area.astype(np.float64)
+    return np.einsum("sk,sk->s", setup.z, setup.edge_a) / area, np.einsum("sk,sk->s", setup.z, setup.edge_b) / area
+
+
 def _span_depth(setup: Setup, spans: Spans):
     """Window z at each span's first pixel centre and its step per pixel along x."""
     s, h, p = setup, setup.half, spans.piece
-    area = s.area.astype(np.float64)
-    dzdx = (np.einsum("sk,sk->s", s.z, s.edge_a) / area).take(p)
-    dzdy = (np.einsum("sk,sk->s", s.z, s.edge_b) / area).take(p)
+    dzdx, dzdy = (slope.take(p) for slope in depth_slopes(setup))
     xc = (2 * spans.x0 + 1) * h - s.x[:, 0].take(p)
     yc = (2 * spans.y + 1) * h - s.y[:, 0].take(p)
     return s.z[:, 0].take(p) + dzdx * xc + dzdy * yc, dzdx * (2 * h)

@@ -11,15 +11,18 @@ stream's triangles as a whole, so each shaded fragment's colour, and the
 image, are those of the full stream bit for bit (``tests/test_visible.py``).
 
 Both passes use the pool's threads (``workers.py``): the rasterizer one band
-of rows per thread (a pixel's early test sees that pixel's fragments alone),
-the shading one part per task, whose fragment records are made while this
-thread makes the triangle records. This thread makes the float bump states
+of rows per thread (a pixel's early test sees that pixel's fragments alone;
+the compiled kernel of ``compiled_raster.py`` where there is one, else NumPy's
+batches), the shading two tasks a part: its fragment records, and then its
+stage. The pool makes the first parts' records while this thread makes the
+triangle records, which only the stages need, and each later part's records
+as an earlier part's stage is asked for. This thread makes the float bump states
 of every triangle a piece comes from while the pool rasterizes (a
 triangle's record is its own; the drawn triangles' are picked out after).
 With ``skip`` the stage is the compiled one (``model/spec/compiled_stage.py``).
 
 Peak memory is the depth buffer, the last-writer buffer and the image (4 + 4
-+ 6 bytes a pixel), one part's working set on each thread, and each span's
++ 6 bytes a pixel), the records of a few parts a thread, and each span's
 piece, row and first and last column (32 bytes a span): the shading walks
 the spans' pixels again and keeps those whose last writer is the span's
 piece, so nothing is kept per fragment between the two passes.
@@ -29,19 +32,19 @@ from __future__ import annotations
 
 import threading
 import time
-from concurrent.futures import Future
 
 import numpy as np
 
 from gbump.model.pipeline import workers
 from gbump.model.pipeline.color_dda import dda_max_steps, dda_setup
+from gbump.model.pipeline.compiled_raster import raster_band, slopes
 from gbump.model.pipeline.compiled_spans import pieces, shown_spans
 from gbump.model.pipeline.interpolate import span_edges
 from gbump.model.pipeline.raster import Fragments, Spans, depth_buffer, raster_batches, row_bands
 from gbump.model.pipeline.render import (RenderResult, add_time, build_frame, frame_part, render_frame, scan_frame,
                                          sum_stage_stats)
 from gbump.model.pipeline.stream import fixed_fragments, fixed_triangles, float_triangles, fragment_parts
-from gbump.model.skip.frame import cull_frame_lights, frame_skip_report
+from gbump.model.skip.frame import cull_frame_lights, frame_skip_report, object_cones
 from gbump.model.spec.compiled_stage import fragment_stage_compiled, kernel_available
 from gbump.model.spec.fixedpoint import unorm_code
 from gbump.model.spec.fragment import fragment_stage_fixed
@@ -73,13 +76,15 @@ def render_visible(prepared, size, skip: bool = False, progress=None, keep: bool
     start = time.perf_counter()
     scan = scan_frame(prepared, size)
     start = add_time(timings, "geometry", start)
-    # While the pool rasterizes, this thread makes the colour DDA's set-up and the float bump
+    # While the pool rasterizes, this thread makes the colour DDA's set-up, the float bump
     # states of every triangle a piece comes from (each triangle's record is its own: those of
-    # the triangles drawn are picked out once the raster knows them).
+    # the triangles drawn are picked out once the raster knows them) and the bump maps' cones
+    # that the light culling weighs.
     candidates = np.flatnonzero(np.bincount(scan.setup.source, minlength=len(prepared.geometry.triangles)))
-    zbuf, owner, per_source, steps, batches, (dda, float_candidates) = _last_writers(
+    zbuf, owner, per_source, steps, batches, (dda, float_candidates, cones) = _last_writers(
         scan, progress, lambda: (dda_setup(cfg, scan.setup, scan.corner_colors),
-                                 float_triangles(prepared, scan.view, candidates)))
+                                 float_triangles(prepared, scan.view, candidates),
+                                 object_cones(prepared, candidates) if skip else None))
     used = np.flatnonzero(per_source)
     rank = np.cumsum(per_source > 0) - 1
     stats = dict(scan.stats)
@@ -95,28 +100,26 @@ def render_visible(prepared, size, skip: bool = False, progress=None, keep: bool
     image = np.empty((width * height, 3), np.uint16)
     image[:] = background
     stage = fragment_stage_compiled if skip else fragment_stage_fixed
-    # The pool's threads make the parts' fragment records while this thread makes the
-    # triangle records, which the parts need only for the stage itself.
-    ready = Future()
-
     per_piece = pieces(scan) if skip else None   # what the span kernel reads of each piece, once
 
-    def shade(batch):
-        return _shade(scan, ready, rank, dda, stage, image, owner, zbuf, batch, keep, per_piece)
+    def record(batch):
+        return _records(scan, rank, dda, owner, zbuf, batch, per_piece)
 
-    parallel = len(batches) > 1 and workers.jobs() > 1
-    running = [workers.pool().submit(shade, batch) for batch in batches] if parallel else []
-    made = time.perf_counter()
-    try:
+    def shade(part, stream):
+        return _stage(stage, image, stream, part, keep)
+
+    def triangle_records():
         tri, tables, palette = fixed_triangles(prepared, float_candidates[np.searchsorted(candidates, used)], used)
         reference = FragmentStream(cfg, tri, np.zeros(0, fragment_dtype(cfg)), tables, palette)
-        stream, cull = cull_frame_lights(scan, reference, used) if skip else (reference, None)
-    except BaseException as e:
-        ready.set_exception(e)   # the waiting parts stop with it
-        raise
-    ready.set_result(stream)
-    made = time.perf_counter() - made
-    parts = [job.result() for job in running] if parallel else [shade(batch) for batch in batches]
+        return (reference, *(cull_frame_lights(scan, reference, used, cones) if skip else (reference, None)))
+
+    if len(batches) > 1 and workers.jobs() > 1:
+        parts, made, (reference, stream, cull) = _shade_parallel(batches, record, triangle_records, shade)
+    else:
+        made = time.perf_counter()
+        reference, stream, cull = triangle_records()
+        made = time.perf_counter() - made
+        parts = [shade(record(batch), stream) for batch in batches]
     _share(timings, time.perf_counter() - start, made, parts)
     del batches, owner, zbuf
     counts = (per_source[used], np.zeros(len(used), np.int64))
@@ -146,7 +149,7 @@ def render_visible(prepared, size, skip: bool = False, progress=None, keep: bool
     return RenderResult("fixed", scan.size, image, None, None, colors, background, cfg.color_max, stats, timings, xy)
 
 
-def _last_writers(scan, progress, meanwhile):
+def _last_writers(scan, progress, meanwhile, kernel_raster=True):
     """One pass over the batches: depth buffer, last writer (piece, -1 for none) of each pixel,
     stream fragments per input triangle, the colour DDA's longest walk, each batch's
     spans (what the shown fragments are made from), and what ``meanwhile()`` returns,
@@ -155,6 +158,8 @@ def _last_writers(scan, progress, meanwhile):
     The frame's rows are cut into one band per thread of the pool (``row_bands``), each
     rasterized on its own: a pixel's early test sees only that pixel's fragments, so
     the bands write disjoint parts of the buffers and their counts add up to the frame's.
+    A band is rasterized by the compiled kernel where there is one (``compiled_raster.py``;
+    its spans are only those that hold a shown fragment), else by NumPy's batches.
     """
     cfg, setup = scan.cfg, scan.setup
     width, height = scan.size
@@ -163,8 +168,17 @@ def _last_writers(scan, progress, meanwhile):
     bands = row_bands(setup, height, workers.jobs())
     shown = _band_progress(progress, len(bands))
 
+    made = slopes(setup) if kernel_raster else None
+
     def band(k):
         per_source = np.zeros(len(scan.prepared.geometry.triangles), np.int64)
+        compiled = raster_band(scan, zbuf, owner, bands[k], per_source, made) if kernel_raster else None
+        if compiled is not None:
+            steps, spans = compiled
+            report = shown(k)
+            if report is not None:
+                report(len(setup.source), len(setup.source))
+            return per_source, steps, _parts(spans) if len(spans.piece) else []
         steps, batches = 0, []
         for spans, frags in raster_batches(cfg, setup, scan.size, zbuf, shown(k), bands[k]):
             steps = max(steps, dda_max_steps(setup, spans))
@@ -209,14 +223,43 @@ def _parts(spans):
     return [Spans(*(getattr(spans, f)[a:b] for f in ("piece", "y", "x0", "x1"))) for a, b in zip(bounds[:-1], bounds[1:])]
 
 
-def _shade(scan, ready, rank, dda, stage, image, owner, zbuf, batch, kept, per_piece):
-    """Colours, pixels and pieces (``kept``; else empty), shaded fragments per stream
-    triangle (the first of the part's triangles and the counts from there on) and
-    (stream, fragment) seconds of one batch's visible fragments, whose
-    colours are written into ``image``. ``ready`` is the future of the stream's triangle
-    records, waited for once the part's own records are made; with ``per_piece``, the span
-    kernel's :func:`~gbump.model.pipeline.compiled_spans.pieces`, the shown fragments and
-    their attributes come from the kernel (``compiled_spans.py``)."""
+# Parts whose fragment records the pool makes ahead of their stage: enough to keep its threads
+# busy while this thread makes the triangle records, few enough to bound the memory they hold.
+_AHEAD_PER_THREAD = 4
+
+
+def _shade_parallel(batches, record, triangle_records, stage):
+    """``(parts, seconds, triangle_records())``: each batch's ``stage(record(batch), stream)``
+    in order, on the pool, with ``stream`` the triangle records' culled stream.
+
+    The pool makes the first parts' fragment records while this thread makes the triangle
+    records, which only the stage needs; each later part's records are asked for as an
+    earlier part's stage is, so no more than a few parts' records wait at a time."""
+    pool = workers.pool()
+    ahead = _AHEAD_PER_THREAD * workers.jobs()
+    recorded = [pool.submit(record, batch) for batch in batches[:ahead]]
+    made = time.perf_counter()
+    try:
+        records = triangle_records()
+    except BaseException:
+        for job in recorded:
+            job.cancel()
+        raise
+    made = time.perf_counter() - made
+    staged = []
+    for k in range(len(batches)):
+        staged.append(pool.submit(stage, recorded[k].result(), records[1]))
+        recorded[k] = None   # the part's records go with its stage
+        if k + ahead < len(batches):
+            recorded.append(pool.submit(record, batches[k + ahead]))
+    return [job.result() for job in staged], made, records
+
+
+def _records(scan, rank, dda, owner, zbuf, batch, per_piece):
+    """The fragment records of one batch's visible fragments: (fragments, pixels, pieces, the
+    first of the part's stream triangles, each fragment's triangle from there, seconds).
+    With ``per_piece``, the span kernel's :func:`~gbump.model.pipeline.compiled_spans.pieces`,
+    the shown fragments and their attributes come from the kernel (``compiled_spans.py``)."""
     start = time.perf_counter()
     width = scan.size[0]
     spans = batch
@@ -243,20 +286,27 @@ def _shade(scan, ready, rank, dda, stage, image, owner, zbuf, batch, kept, per_p
     normals, indices, texels = fragment_parts(frame, "fixed")
     triangle = rank.take(frame.source)
     low = int(triangle[0]) if len(triangle) else 0
-    high = int(triangle[-1]) + 1 if len(triangle) else 0
     frag = fixed_fragments(frame, triangle - low, normals, indices, texels, dda, gouraud)
-    made = time.perf_counter()
-    stream = ready.result()
-    waited = time.perf_counter()
+    return frag, pix, piece, low, triangle - low, time.perf_counter() - start
+
+
+def _stage(stage, image, stream, recorded, kept):
+    """Colours, pixels and pieces (``kept``; else empty), shaded fragments per stream triangle
+    (the first of the part's triangles and the counts from there on) and (records, stage)
+    seconds of one batch's visible fragments (:func:`_records`), whose colours are written
+    into ``image``."""
+    frag, pix, piece, low, triangle, made = recorded
+    start = time.perf_counter()
+    high = low + (int(triangle[-1]) + 1 if len(triangle) else 0)
     part = FragmentStream(stream.cfg, stream.triangles[low:high], frag, stream.power_tables, stream.palette)
     colors = stage(part)
     image[pix] = colors
     # Only the part's own run of triangles: a frame has thousands of parts.
-    shaded = (low, np.bincount(triangle - low, minlength=high - low))
+    shaded = (low, np.bincount(triangle, minlength=high - low))
     if not kept:
         # New empty arrays: a slice would keep the part's colours and pixels alive (14 bytes a fragment).
         colors, pix, piece = np.zeros((0, 3), colors.dtype), np.zeros(0, pix.dtype), np.zeros(0, piece.dtype)
-    return colors, pix, shaded, (made - start, time.perf_counter() - waited), piece
+    return colors, pix, shaded, (made, time.perf_counter() - start), piece
 
 
 def _share(timings, seconds, serial, parts):

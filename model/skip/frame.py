@@ -39,7 +39,7 @@ from gbump.model.spec.record_fields import interpolates
 from gbump.model.spec.records import FragmentStream
 from gbump.model.skip.cones import cull_lights, half_intensity_lsb, tile_cones, triangle_cones
 
-__all__ = ["TILE", "cone_tile", "MapCones", "map_cones", "triangle_footprints", "cull_frame_lights",
+__all__ = ["TILE", "cone_tile", "MapCones", "map_cones", "triangle_footprints", "cull_frame_lights", "object_cones",
            "light_cycles", "frame_skip_report"]
 
 TILE = 16  # texels per side of a cone tile, at most
@@ -136,13 +136,24 @@ def _stream_sources(frame):
     return _distinct(frame.source)
 
 
-def cull_frame_lights(frame, stream: FragmentStream, used=None):
+def object_cones(prepared, triangles):
+    """The bump-map cones :func:`cull_frame_lights` weighs for the input ``triangles``, by
+    object (in order), or None where it culls nothing. They depend on the scene alone, so
+    a frame can make them while it rasterizes."""
+    if interpolates(prepared.cfg):
+        return None
+    objects = prepared.geometry.triangle_object[triangles]
+    return {int(k): map_cones(prepared, int(k)) for k in np.flatnonzero(np.bincount(objects))}
+
+
+def cull_frame_lights(frame, stream: FragmentStream, used=None, cones=None):
     """``stream`` with every light slot disabled that adds exactly nothing to its triangle.
 
     Returns ``(stream, report)``; ``report`` counts ``light_slots_disabled``,
     ``triangles_touched`` and ``triangles_dark`` (every light now off), or says
     why nothing was culled. ``used`` is the input triangle of each of the
-    stream's triangles (default: the runs of ``frame.source``).
+    stream's triangles (default: the runs of ``frame.source``); ``cones``,
+    :func:`object_cones` of those or more triangles, if made already.
     """
     cfg, prepared = frame.cfg, frame.prepared
     if interpolates(cfg):
@@ -150,7 +161,8 @@ def cull_frame_lights(frame, stream: FragmentStream, used=None):
     if used is None:
         used = _stream_sources(frame)
     objects = prepared.geometry.triangle_object[used]
-    maps = {int(k): map_cones(prepared, int(k)) for k in np.flatnonzero(np.bincount(objects))}   # the objects, in order
+    present = np.flatnonzero(np.bincount(objects))   # the objects, in order
+    maps = {int(k): cones[int(k)] if cones is not None else map_cones(prepared, int(k)) for k in present}
     test = np.flatnonzero(_candidates(cfg, stream.triangles, objects, maps))
     cos = np.ones(len(test))
     length = np.zeros(len(test))
