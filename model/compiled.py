@@ -24,8 +24,6 @@ from __future__ import annotations
 import ctypes
 import os
 import shutil
-import subprocess
-import tempfile
 import threading
 from pathlib import Path
 
@@ -70,6 +68,9 @@ class Kernel:
         target = folder / f"{self.source.stem}-{key}.so"
         if target.is_file():
             return target
+        import subprocess   # here: a process whose kernels are built already starts without it
+        import tempfile
+
         try:
             folder.mkdir(parents=True, exist_ok=True)
             fd, name = tempfile.mkstemp(prefix=f".{self.source.stem}-", suffix=".so", dir=folder)

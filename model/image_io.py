@@ -17,7 +17,7 @@ from gbump.model.errors import GbumpError, SceneError
 from gbump.model.files import atomic_path, input_file, output_file, quiet_stderr, short_write
 from gbump.model.limits import check_image
 
-__all__ = ["read_image", "write_image", "check_image_output", "to_float"]
+__all__ = ["read_image", "write_image", "check_image_output", "to_float", "WRITTEN_ALWAYS"]
 
 _FLOAT_FORMATS = {".exr", ".hdr", ".pfm"}
 
@@ -152,13 +152,21 @@ def _by_code(convert, image: np.ndarray, color_max: int | None):
     return lambda pixels: np.take(table, pixels, mode="clip")
 
 
+# Suffixes of formats that every OpenImageIO build writes (tests/test_files.py asks the
+# installed one): a path with one of them is checked without loading the library, which a
+# render would otherwise load at its start instead of when it writes.
+WRITTEN_ALWAYS = frozenset({".png", ".exr", ".tif", ".tiff", ".hdr", ".jpg", ".jpeg", ".bmp", ".tga"})
+
+
 def check_image_output(path) -> Path:
     """``path`` as an image to write: a file (its folder created if missing) in a format OpenImageIO writes.
 
     The verbs call this before their long work, so a bad output path fails first.
     """
-    oiio = _oiio()
     path = output_file(path)
+    if path.suffix.lower() in WRITTEN_ALWAYS:
+        return path
+    oiio = _oiio()
     if oiio.ImageOutput.create(str(path)) is None:
         oiio.geterror()
         raise GbumpError(f"{path}: cannot write this image format ({path.suffix or 'no suffix'}): "

@@ -11,7 +11,7 @@ import pytest
 from gbump.model.config import EngineConfig
 from gbump.model.spec.fragment import fragment_stage_fixed
 from gbump.model.spec.frame_bounds import frame_error_bound, shininess_warning
-from gbump.model.image_io import read_image
+from gbump.model.image_io import WRITTEN_ALWAYS, read_image
 from gbump.model.errors import GbumpError
 from gbump.model.metrics import compare_images, coverage_mask, error_image
 from gbump.model.spec.records import check_stream
@@ -246,3 +246,20 @@ def test_an_image_written_a_few_rows_at_a_time_is_the_whole_conversion(tmp_path,
     back = inp.read_image(format=inp.spec().format)
     inp.close()
     assert np.array_equal(np.asarray(back).reshape(image.shape), whole)
+
+
+@pytest.mark.parametrize("suffix", sorted(WRITTEN_ALWAYS))
+def test_the_installed_openimageio_writes_every_format_checked_without_it(tmp_path, suffix):
+    # check_image_output passes these suffixes without loading OpenImageIO: the library must write each.
+    import OpenImageIO as oiio
+    from gbump.model import image_io
+
+    image_io.write_image(tmp_path / f"a{suffix}", np.full((5, 7, 3), 0.5))
+    assert oiio.ImageInput.open(str(tmp_path / f"a{suffix}")) is not None
+
+
+def test_an_unknown_image_suffix_is_refused_before_the_work(tmp_path):
+    from gbump.model import image_io
+
+    with pytest.raises(GbumpError, match="cannot write this image format"):
+        image_io.check_image_output(tmp_path / "a.notaformat")
