@@ -81,10 +81,17 @@ def render_visible(prepared, size, skip: bool = False, progress=None, keep: bool
     # the triangles drawn are picked out once the raster knows them) and the bump maps' cones
     # that the light culling weighs.
     candidates = np.flatnonzero(np.bincount(scan.setup.source, minlength=len(prepared.geometry.triangles)))
-    zbuf, owner, per_source, steps, batches, (dda, float_candidates, cones) = _last_writers(
-        scan, progress, lambda: (dda_setup(cfg, scan.setup, scan.corner_colors),
-                                 float_triangles(prepared, scan.view, candidates),
-                                 object_cones(prepared, candidates) if skip else None))
+
+    def meanwhile():
+        # The later half of the bump states on the pool, once a band is done.
+        cut = len(candidates) // 2 if workers.jobs() > 1 else len(candidates)
+        later = workers.pool().submit(float_triangles, prepared, scan.view, candidates[cut:])
+        dda = dda_setup(cfg, scan.setup, scan.corner_colors)
+        states = float_triangles(prepared, scan.view, candidates[:cut])
+        cones = object_cones(prepared, candidates) if skip else None
+        return dda, np.concatenate([states, later.result()]), cones
+
+    zbuf, owner, per_source, steps, batches, (dda, float_candidates, cones) = _last_writers(scan, progress, meanwhile)
     used = np.flatnonzero(per_source)
     rank = np.cumsum(per_source > 0) - 1
     stats = dict(scan.stats)
