@@ -17,7 +17,7 @@ from gbump.model.errors import GbumpError, SceneError
 from gbump.model.files import atomic_path, input_file, output_file, quiet_stderr, short_write
 from gbump.model.limits import check_image
 
-__all__ = ["read_image", "write_image", "check_image_output", "to_float", "WRITTEN_ALWAYS"]
+__all__ = ["read_image", "write_image", "check_image_output", "to_float", "WRITTEN_ALWAYS", "load_meanwhile"]
 
 _FLOAT_FORMATS = {".exr", ".hdr", ".pfm"}
 
@@ -28,6 +28,14 @@ def _oiio():
     import OpenImageIO
 
     return OpenImageIO
+
+
+def load_meanwhile() -> None:
+    """Load OpenImageIO on a thread of its own, for an image written after other work: the
+    load overlaps that work where it waits on NumPy and the kernels, which release the GIL."""
+    import threading
+
+    threading.Thread(target=_oiio, name="gbump-oiio", daemon=True).start()
 
 
 def read_image(path, where: str | None = None, size: tuple | None = None, check_size=None) -> np.ndarray:

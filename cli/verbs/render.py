@@ -39,7 +39,7 @@ def add_arguments(parser):
 
 def run(args) -> int:
     from gbump.model.spec.frame_bounds import frame_error_bound, shininess_warning
-    from gbump.model.image_io import check_image_output, write_image
+    from gbump.model.image_io import check_image_output, load_meanwhile, write_image
     from gbump.model.metrics import compare_images, error_image, json_ready
     from gbump.model.pipeline.prepare import prepare_scene
     from gbump.model.pipeline.render import build_frame, render_frame
@@ -51,6 +51,8 @@ def run(args) -> int:
     for path in (args.out, args.error_image):
         if path:
             check_image_output(path)  # before the render, so a bad path costs nothing
+    if args.out or args.error_image:
+        load_meanwhile()   # the image library loads while the scene is prepared and rendered
     cfg = config_from_args(args)
     apply_jobs(args)
     scene = load_scene(args.scene)
