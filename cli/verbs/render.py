@@ -51,8 +51,6 @@ def run(args) -> int:
     for path in (args.out, args.error_image):
         if path:
             check_image_output(path)  # before the render, so a bad path costs nothing
-    if args.out or args.error_image:
-        load_meanwhile()   # the image library loads while the scene is prepared and rendered
     cfg = config_from_args(args)
     apply_jobs(args)
     scene = load_scene(args.scene)
@@ -61,6 +59,8 @@ def run(args) -> int:
     start = time.perf_counter()
     prepared = prepare_scene(scene, cfg)
     assets = time.perf_counter() - start
+    if args.out or args.error_image:
+        load_meanwhile()   # the image library loads while the frame renders
     # The fixed frame alone is shaded where it shows; a comparison or another engine needs every fragment.
     visible = args.engine == GOURAUD and args.mode == "fixed" and not args.compare
     with task(f"render {scene.name}") as bar:
