@@ -1,5 +1,7 @@
 """Constructor errors of the RTL blocks and the pysim engine, with their messages."""
 
+import gc
+
 import pytest
 
 from gbump.hdl.blend import BlendingUnit
@@ -15,6 +17,13 @@ from hdl_testing import SMALL, code_stream
 
 # A block whose constructor raises was allocated first, and Amaranth warns that it went unused.
 pytestmark = pytest.mark.filterwarnings("ignore:.*created but never used")
+
+
+@pytest.fixture(autouse=True)
+def _collected():
+    """Each test's unused blocks collected while its filter holds, not in a later test's."""
+    yield
+    gc.collect()
 
 BLOCKS = [FragmentPipeline, LightLoop, BlendingUnit, PowerTable, BumpPalette]
 
