@@ -83,13 +83,16 @@ def render_visible(prepared, size, skip: bool = False, progress=None, keep: bool
     candidates = np.flatnonzero(np.bincount(scan.setup.source, minlength=len(prepared.geometry.triangles)))
 
     def meanwhile():
-        # The later half of the bump states on the pool, once a band is done.
-        cut = len(candidates) // 2 if workers.jobs() > 1 else len(candidates)
-        later = workers.pool().submit(float_triangles, prepared, scan.view, candidates[cut:])
+        # With a pool, its threads make the later half of the bump states once a band is done.
+        cut = len(candidates) // 2 if workers.jobs() > 1 and len(candidates) > 1 else len(candidates)
+        later = workers.pool().submit(float_triangles, prepared, scan.view, candidates[cut:]) \
+            if cut < len(candidates) else None
         dda = dda_setup(cfg, scan.setup, scan.corner_colors)
         states = float_triangles(prepared, scan.view, candidates[:cut])
         cones = object_cones(prepared, candidates) if skip else None
-        return dda, np.concatenate([states, later.result()]), cones
+        if later is not None:
+            states = np.concatenate([states, later.result()])
+        return dda, states, cones
 
     zbuf, owner, per_source, steps, batches, (dda, float_candidates, cones) = _last_writers(scan, progress, meanwhile)
     used = np.flatnonzero(per_source)
@@ -166,7 +169,8 @@ def _last_writers(scan, progress, meanwhile, kernel_raster=True):
     rasterized on its own: a pixel's early test sees only that pixel's fragments, so
     the bands write disjoint parts of the buffers and their counts add up to the frame's.
     A band is rasterized by the compiled kernel where there is one (``compiled_raster.py``;
-    its spans are only those that hold a shown fragment), else by NumPy's batches.
+    its spans are only those that hold a shown fragment), else, or with ``kernel_raster``
+    False (the tests compare the two), by NumPy's batches.
     """
     cfg, setup = scan.cfg, scan.setup
     width, height = scan.size
