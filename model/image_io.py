@@ -35,7 +35,13 @@ def load_meanwhile() -> None:
     load overlaps that work where it waits on NumPy and the kernels, which release the GIL."""
     import threading
 
-    threading.Thread(target=_oiio, name="gbump-oiio", daemon=True).start()
+    def load():
+        try:
+            _oiio()
+        except BaseException:   # the write that needs the library meets the failure itself
+            pass
+
+    threading.Thread(target=load, name="gbump-oiio", daemon=True).start()
 
 
 def read_image(path, where: str | None = None, size: tuple | None = None, check_size=None) -> np.ndarray:
