@@ -38,7 +38,7 @@ def load_meanwhile() -> None:
     def load():
         try:
             _oiio()
-        except BaseException:   # the write that needs the library meets the failure itself
+        except Exception:   # the write that needs the library meets the failure itself
             pass
 
     threading.Thread(target=load, name="gbump-oiio", daemon=True).start()
