@@ -21,7 +21,7 @@ import numpy as np
 from gbump.model.compiled import Kernel
 from gbump.model.pipeline.raster import Spans, depth_slopes
 
-__all__ = ["raster_band", "slopes", "SOURCE"]
+__all__ = ["raster_band", "raster_pieces", "SOURCE"]
 
 SOURCE = Path(__file__).with_name("raster_kernel.c")
 _P, _I = ctypes.c_void_p, ctypes.c_int64
@@ -41,7 +41,7 @@ class _Raster(ctypes.Structure):
 _KERNEL = Kernel(SOURCE, "gbump_raster", _Raster)
 
 
-def slopes(setup):
+def raster_pieces(setup):
     """What the kernel reads of every piece, made once a frame (its bands share it)."""
     as_int = (lambda a: np.ascontiguousarray(a, dtype=np.int64))
     dzdx, dzdy = depth_slopes(setup)
@@ -52,7 +52,8 @@ def slopes(setup):
 
 def raster_band(scan, zbuf, owner, rows, per_source, made):
     """``(steps, spans)`` of rows ``rows`` = (first, stop) of ``scan``'s frame, with ``zbuf``,
-    ``owner`` and ``per_source`` updated in place; or None (no compiler)."""
+    ``owner`` and ``per_source`` updated in place; or None (no compiler). ``made`` is
+    :func:`raster_pieces` of the scan's set-up."""
     entry = _KERNEL.entry()
     if entry is None or owner.dtype != np.int32 or zbuf.dtype not in (np.uint32, np.int64):
         return None

@@ -37,7 +37,7 @@ import numpy as np
 
 from gbump.model.pipeline import workers
 from gbump.model.pipeline.color_dda import dda_max_steps, dda_setup
-from gbump.model.pipeline.compiled_raster import raster_band, slopes
+from gbump.model.pipeline.compiled_raster import raster_band, raster_pieces
 from gbump.model.pipeline.compiled_spans import pieces, shown_spans
 from gbump.model.pipeline.interpolate import span_edges
 from gbump.model.pipeline.raster import Fragments, Spans, depth_buffer, raster_batches, row_bands
@@ -85,8 +85,9 @@ def render_visible(prepared, size, skip: bool = False, progress=None, keep: bool
     def meanwhile():
         # With a pool, its threads make the later half of the bump states once a band is done.
         cut = len(candidates) // 2 if workers.jobs() > 1 and len(candidates) > 1 else len(candidates)
-        later = workers.pool().submit(float_triangles, prepared, scan.view, candidates[cut:]) \
-            if cut < len(candidates) else None
+        later = None
+        if cut < len(candidates):
+            later = workers.pool().submit(float_triangles, prepared, scan.view, candidates[cut:])
         dda = dda_setup(cfg, scan.setup, scan.corner_colors)
         states = float_triangles(prepared, scan.view, candidates[:cut])
         cones = object_cones(prepared, candidates) if skip else None
@@ -179,7 +180,7 @@ def _last_writers(scan, progress, meanwhile, kernel_raster=True):
     bands = row_bands(setup, height, workers.jobs())
     shown = _band_progress(progress, len(bands))
 
-    made = slopes(setup) if kernel_raster else None
+    made = raster_pieces(setup) if kernel_raster else None   # what the kernel reads of each piece, once
 
     def band(k):
         per_source = np.zeros(len(scan.prepared.geometry.triangles), np.int64)
@@ -257,9 +258,10 @@ def _shade_parallel(batches, record, triangle_records, stage):
             job.cancel()
         raise
     made = time.perf_counter() - made
+    _, stream, _ = records
     staged = []
     for k in range(len(batches)):
-        staged.append(pool.submit(stage, recorded[k].result(), records[1]))
+        staged.append(pool.submit(stage, recorded[k].result(), stream))
         recorded[k] = None   # the part's records go with its stage
         if k + ahead < len(batches):
             recorded.append(pool.submit(record, batches[k + ahead]))

@@ -161,8 +161,8 @@ def cull_frame_lights(frame, stream: FragmentStream, used=None, cones=None):
     if used is None:
         used = _stream_sources(frame)
     objects = prepared.geometry.triangle_object[used]
-    present = np.flatnonzero(np.bincount(objects))   # the objects, in order
-    maps = {int(k): cones[int(k)] if cones is not None else map_cones(prepared, int(k)) for k in present}
+    cones = object_cones(prepared, used) if cones is None else cones
+    maps = {int(k): cones[int(k)] for k in np.flatnonzero(np.bincount(objects))}   # the objects, in order
     test = np.flatnonzero(_candidates(cfg, stream.triangles, objects, maps))
     cos = np.ones(len(test))
     length = np.zeros(len(test))
