@@ -172,16 +172,23 @@ def test_the_column_steps_are_numpys_row_steps():
     assert _dot_rows(rows, entries, index).tobytes() == np.einsum("ij,ij->i", rows, entries[index]).tobytes()
 
 
-def test_the_row_order_is_the_lexical_order():
-    from gbump.model.spec.palette import _row_order
+def test_the_sorted_groups_are_numpys_unique_rows():
+    from gbump.model.spec.palette import _sorted_groups
 
     rng = np.random.default_rng(3)
     b = 10 ** 9
-    rows = np.unique(np.vstack([rng.integers(-b, b + 1, (5000, 3)), rng.integers(-2, 3, (200, 3)),
-                                [[b, b, b], [-b, -b, -b], [b, -b, 0], [b, -b, 1]]]), axis=0)
+    rows = np.vstack([rng.integers(-b, b + 1, (5000, 3)), rng.integers(-2, 3, (200, 3)),
+                      [[b, b, b], [-b, -b, -b], [b, -b, 0], [b, -b, 1]],
+                      # one x and nearby y: keys whose high bits tie
+                      np.c_[np.full(300, 7), rng.integers(0, 1 << 14, 300), rng.integers(-3, 4, 300)]])
+    rows = np.vstack([rows, rows[rng.integers(0, len(rows), 2000)]])   # and repeated rows
     rows = rows[rng.permutation(len(rows))]
-    assert np.array_equal(_row_order(rows), np.lexsort(rows.T[::-1]))
-    assert np.array_equal(_row_order(rows * 3), np.lexsort((rows * 3).T[::-1]))   # beyond ±1e9
+    for case in (rows, rows * 3, rows[:1], rows[:2]):   # * 3: beyond ±1e9
+        unique, first, group, counts = np.unique(case, axis=0, return_index=True, return_inverse=True,
+                                                 return_counts=True)
+        ours = _sorted_groups(case)
+        assert np.array_equal(ours[0], first)
+        assert np.array_equal(ours[1], group.reshape(-1)) and np.array_equal(ours[2], counts)
 
 
 @settings(max_examples=60, deadline=None)

@@ -67,9 +67,9 @@ def build_palette(cfg: EngineConfig, normal_map, iterations: int = 24, seed: int
         raise GbumpError("normal map for the palette is empty or holds NaN/infinite values")
     points, texel, group, first, weights, distinct = _distinct(raw)
     size = cfg.palette_entries
-    keep_flat = bool(np.any(distinct @ _UNPERTURBED > 1 - 1e-12))
+    keep_flat = _holds_flat(points)
     if len(distinct) <= size:
-        centres = distinct
+        centres = distinct[:]
     else:
         centres = _spherical_kmeans(distinct, weights.astype(np.float64), size, keep_flat, iterations, seed)
     if keep_flat:
@@ -79,7 +79,8 @@ def build_palette(cfg: EngineConfig, normal_map, iterations: int = 24, seed: int
     padded = np.vstack([centres, np.repeat(centres[:1], size - len(centres), axis=0)])
     index = _encode_groups(padded, points, first, group)
     angles = np.degrees(np.arccos(np.clip(_dot_rows(points, padded, index), -1.0, 1.0)))
-    index, angles = index.take(texel), angles.take(texel)
+    if texel is not None:
+        index, angles = index.take(texel), angles.take(texel)
     dtype = np.uint8 if size <= 256 else np.uint16
     return Palette(
         normals=padded,
@@ -95,24 +96,69 @@ def _distinct(raw):
     made unit and rounded to 1e-9, equal rounded rows counted once (−0 and 0 alike).
 
     Returns ``(points, texel, group, first, weights, distinct)``: the unit normals of the map's
-    distinct rows and each row's point (``texel``), each point's group of points that round
-    alike (``group``) and a point of each group (``first``); then, in order of the rounded x,
-    then y, then z (``np.unique``'s order), how many rows each group stands for (``weights``)
-    and its rounding made unit again (``distinct``).
+    distinct rows and each row's point (``texel``, None where each row is its own point), each
+    point's group of points that round alike (``group``) and the first point of each (``first``);
+    then, in order of the rounded x, then y, then z (``np.unique``'s order), how many rows each
+    group stands for (``weights``) and its rounding made unit again (``distinct``, rows made
+    when asked for: :class:`_Rounded`).
     """
-    # Every per-normal step runs once per distinct row (bit for bit; a 4096² map of sphere
-    # caps has 20 times fewer), and ``texel`` spreads the results back to the rows exactly.
-    unique, texel, counts = _groups(np.ascontiguousarray(raw).view(np.uint64))
-    points = _unit(raw[unique])
+    bits = np.ascontiguousarray(raw).view(np.uint64)
+    if _repeats(bits):
+        # Every per-normal step runs once per distinct row (bit for bit; a 4096² map of sphere
+        # caps has 20 times fewer), and ``texel`` spreads the results back to the rows exactly.
+        unique, texel, counts = _groups(bits)
+        points = _unit(np.take(raw, unique, axis=0))
+    else:
+        texel, counts, points = None, None, _unit(raw)
     # ``np.round(points, 9)`` is rint(points·1e9)/1e9, so equal rounded rows are equal integer
     # rows (−0 and 0 alike, as np.unique compares them).
-    steps = np.rint(points * 1e9).astype(np.int64)
-    first, group, _ = _groups(steps.view(np.uint64))
-    weights = np.bincount(group, weights=counts, minlength=len(first)).astype(np.int64)
-    order = _row_order(steps[first])   # np.unique's order: by x, then y, then z
-    # A member's own rounding, whose zeros keep their sign (np.unique keeps one member's row).
-    distinct = _unit(np.round(points[first[order]], 9))
-    return points, texel, group, first, weights[order], distinct
+    scaled = points * 1e9
+    steps = np.rint(scaled, out=scaled).astype(np.int64)
+    del scaled
+    first, group, weights = _sorted_groups(steps)
+    if counts is not None:
+        weights = np.bincount(group, weights=counts, minlength=len(first)).astype(np.int64)
+    return points, texel, group, first, weights, _Rounded(points, first)
+
+
+class _Rounded:
+    """The rows ``_unit(np.round(points[members], 9))``, made when indexed: k-means weighs a
+    sample of 16,384 distinct normals of a map's millions (:func:`_spherical_kmeans`).
+
+    A member's own rounding, whose zeros keep their sign (np.unique keeps one member's row).
+    """
+
+    def __init__(self, points, members):
+        self.points, self.members = points, members
+
+    def __len__(self):
+        return len(self.members)
+
+    def __getitem__(self, which):
+        return _unit(np.round(self.points[self.members[which]], 9))
+
+
+def _holds_flat(points) -> bool:
+    """Whether a distinct normal is the unperturbed one within 1e-12 (``distinct @ (0, 0, 1) >
+    1 - 1e-12``). Every point of a group rounds to its group's row (zeros' signs aside), and
+    rounding to 1e-9 and making unit again raise z by under 2e-9: only points with z > 1 − 1e-6
+    can make such a row, and only those are rounded."""
+    near = points[points[:, 2] > 1 - 1e-6]
+    return bool(np.any(_unit(np.round(near, 9)) @ _UNPERTURBED > 1 - 1e-12))
+
+
+# Grouping the raw rows first pays where rows repeat; where they hardly do (a smooth map's rows
+# all differ), it is a pass as costly as the grouping of rounded rows it would shorten. A sample
+# of every _SAMPLE_STEP-th row tells which: it repeats where the map does. (Many repeated rows
+# left to the grouping of rounded rows would cost it more: they tie in its sort's key.)
+_SAMPLE_STEP = 16
+_DISTINCT_SHARE = 0.9
+
+
+def _repeats(bits) -> bool:
+    """Whether the rows of ``bits`` (n, 3) seem to repeat: fewer than 90 % of a sample distinct."""
+    sample = np.ascontiguousarray(bits[::_SAMPLE_STEP])
+    return len(_groups(sample)[0]) < _DISTINCT_SHARE * len(sample)
 
 
 def _unit(rows):
@@ -146,7 +192,8 @@ def _encode_groups(palette_normals, flat, first, group):
     """``encode_normals(palette_normals, flat)``, evaluated once per group of normals that round
     alike where one entry leads the group's first normal by more than any member can differ;
     the other groups' normals are encoded one by one."""
-    best, lead = _nearest_by_cells(np.asarray(palette_normals, dtype=np.float64), flat[first])
+    heads = np.take(flat, first, axis=0)   # (a row gather, 4 times faster than flat[first])
+    best, lead = _nearest_by_cells(np.asarray(palette_normals, dtype=np.float64), heads)
     index = best.take(group)
     close = np.flatnonzero((lead <= _SAFE_LEAD).take(group))
     if len(close):
@@ -231,22 +278,50 @@ def _nearest_by_cells(centres, points):
     return best, lead
 
 
-def _row_order(steps):
-    """``np.lexsort(steps.T[::-1])`` of distinct rows of integer steps in [-1e9, 1e9]: x and y
-    make one int64 key, sorted at once; only rows whose x and y tie are ordered by z."""
+def _sorted_groups(steps):
+    """``np.unique(steps, axis=0, return_index=True, return_inverse=True, return_counts=True)``
+    of (n, 3) integer steps, without the unique rows: (the first row of each group, each row's
+    group, each group's size), the groups in order of x, then y, then z.
+
+    Where the steps lie in [-1e9, 1e9], as a unit normal's do, x and y make one
+    key below 2**62. Its high bits and the row's number make one uint64, and
+    sorting those values (several times faster than an argsort) orders the
+    rows by x and y, except among rows whose high bits tie: only those are
+    ordered again, by the whole key and then by z. Equal rows are then
+    neighbours, in the order of their numbers.
+    """
     b = 10 ** 9
-    if len(steps) < 2 or np.abs(steps).max() > b:
-        return np.lexsort(steps.T[::-1])
-    key = (steps[:, 0] + b) * (2 * b + 1) + (steps[:, 1] + b)   # < (2b + 1)², inside int64
-    order = np.argsort(key)
-    ordered = key[order]
-    tie = np.flatnonzero(ordered[1:] == ordered[:-1])
+    n = len(steps)
+    if n < 2 or steps.max() > b or steps.min() < -b:
+        _, first, group, counts = np.unique(steps, axis=0, return_index=True, return_inverse=True,
+                                            return_counts=True)
+        return first, group.reshape(-1), counts
+    key = (steps[:, 0] + b) * (2 * b + 1) + (steps[:, 1] + b)   # < (2b + 1)² < 2**62
+    bits = max((n - 1).bit_length(), 2)                          # of a row's number
+    packed = (key >> (bits - 2)).view(np.uint64) << np.uint64(bits)   # 62 - (bits - 2) + bits = 64
+    packed |= np.arange(n, dtype=np.uint64)
+    packed.sort()
+    order = (packed & np.uint64((1 << bits) - 1)).astype(np.intp)
+    packed >>= np.uint64(bits)
+    tie = np.flatnonzero(packed[1:] == packed[:-1])
+    del packed
     if len(tie):
-        # The rows are distinct, so any order by (x, y, z) is the one order.
+        # The tied rows lie in runs of equal high bits, the runs in their order; ordering them all by
+        # the whole key (whose order is the high bits' order) and z keeps each in its run, and a
+        # stable sort keeps equal rows in the order of their numbers.
         runs = np.union1d(tie, tie + 1)
         within = order[runs]
-        order[runs] = within[np.lexsort((steps[within, 2], ordered[runs]))]
-    return order
+        order[runs] = within[np.lexsort((steps[within, 2], key[within]))]
+    key = key.take(order)
+    z = steps[:, 2].take(order)
+    new = np.empty(n, bool)
+    new[0] = True
+    np.not_equal(key[1:], key[:-1], out=new[1:])
+    new[1:] |= z[1:] != z[:-1]
+    starts = np.flatnonzero(new)
+    group = np.empty(n, np.intp)
+    group[order] = np.cumsum(new) - 1
+    return order[starts], group, np.diff(starts, append=n)
 
 
 def _groups(rows, salt: int = 0):
@@ -303,12 +378,16 @@ _CLUSTER_POINTS = 1 << 14  # k-means runs on at most this many distinct normals
 
 
 def _spherical_kmeans(points, weights, k, keep_flat, iterations, seed):
+    """``k`` centres of the distinct normals ``points`` (an array, or rows made when indexed:
+    :class:`_Rounded`) weighted by ``weights``."""
     rng = np.random.default_rng(seed)
     if len(points) > _CLUSTER_POINTS:
         # A weighted sample is enough to place the centres; every normal of the
         # map is still encoded against them exactly (``encode_normals``).
         pick = rng.choice(len(points), _CLUSTER_POINTS, replace=False, p=weights / weights.sum())
         points, weights = points[pick], weights[pick]
+    else:
+        points = points[:]
     centres = _kmeans_pp(points, weights, k, keep_flat, rng)
     previous = None
     for _ in range(iterations):
