@@ -11,6 +11,7 @@ import threading
 import warnings
 from typing import NoReturn
 
+from gbump.allocator import keep_freed_memory
 from gbump.model.errors import GbumpError
 from gbump.model.files import reason
 from gbump.model.progress import showing
@@ -88,6 +89,7 @@ def _run(args) -> tuple[int, str | None]:
 
 def cli() -> NoReturn:
     """The ``gbump`` command: :func:`main` on the process's arguments, then the process ends."""
+    keep_freed_memory()
     if sys.argv[1:2] == ["cosim"]:
         # The simulator keeps a core of its own beside the model. NumPy's BLAS, not loaded yet,
         # would start a thread per core that spins now and then beside it, for no work:
