@@ -8,7 +8,6 @@ that renders nothing large never creates a thread.
 from __future__ import annotations
 
 import os
-from concurrent.futures import ThreadPoolExecutor
 
 __all__ = ["set_jobs", "jobs", "pool", "close"]
 
@@ -36,8 +35,10 @@ def jobs() -> int:
     return _state["jobs"] or os.cpu_count() or 1
 
 
-def pool() -> ThreadPoolExecutor:
+def pool() -> concurrent.futures.ThreadPoolExecutor:
     """The pool, created on the first call."""
     if _state["pool"] is None:
+        # Imported here: concurrent.futures (and the logging it loads) would cost every start-up.
+        from concurrent.futures import ThreadPoolExecutor
         _state["pool"] = ThreadPoolExecutor(max_workers=jobs(), thread_name_prefix="gbump")
     return _state["pool"]
