@@ -11,13 +11,10 @@ is wanted, or a file where a folder is wanted, is refused by name.
 from __future__ import annotations
 
 import contextlib
-import csv
 import errno
 import io
-import json
 import os
 import sys
-import tempfile
 from pathlib import Path
 
 from gbump.model.errors import GbumpError
@@ -107,6 +104,8 @@ def atomic_path(path, check=None):
     the disk, ``check(temporary_path)`` runs if given (it raises to refuse
     the file), and the file is renamed over ``path``.
     """
+    import tempfile   # here: with the random module it loads, it would cost every start-up
+
     target = output_file(path)
     try:
         fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix, dir=target.parent)
@@ -165,11 +164,15 @@ def write_text(path, text: str) -> Path:
 
 def write_json(path, document, indent: int = 2) -> Path:
     """Write ``document`` as JSON with a final newline to ``path`` atomically."""
+    import json   # here, as csv below: few commands write either, and every one starts up
+
     return write_text(path, json.dumps(document, indent=indent) + "\n")
 
 
 def write_csv(path, rows, fieldnames) -> Path:
     """Write ``rows`` (dicts) under the header ``fieldnames`` as CSV to ``path`` atomically."""
+    import csv
+
     text = io.StringIO(newline="")
     writer = csv.DictWriter(text, fieldnames=list(fieldnames))
     writer.writeheader()

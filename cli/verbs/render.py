@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import time
 import warnings
 
@@ -97,6 +96,8 @@ def run(args) -> int:
         if args.error_image:
             write_image(args.error_image, error_image(result.image, other.image, a_max, b_max))
     if args.json:
+        import json   # here: only --json needs it, and a plain render starts up without it
+
         print(json.dumps(report, indent=2))
     else:
         _print(report)
