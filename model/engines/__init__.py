@@ -20,7 +20,7 @@ import importlib
 import time
 import tomllib
 from functools import cache
-from importlib.resources import files
+from pathlib import Path
 
 from gbump.model.engines.gouraud import NAME as GOURAUD
 
@@ -30,7 +30,7 @@ __all__ = ["ENGINES", "ENGINE_NAMES", "GOURAUD", "Engine", "FragmentAttributes",
 @cache
 def descriptions() -> dict:
     """``engines.toml``: each surveyed engine's description by name, in the survey's order."""
-    return tomllib.loads((files(__name__) / "engines.toml").read_text())
+    return tomllib.loads(Path(__file__).with_name("engines.toml").read_text())   # as builtin.py's scenes
 
 
 # The surveyed engines in engines.toml's order; each is the module of its name, '-' written '_'.

@@ -9,11 +9,13 @@ scene's name is its file's name without ``.toml``.
 
 from __future__ import annotations
 
-from importlib.resources import files
+from pathlib import Path
 
 __all__ = ["BUILTIN_SCENES", "DATA"]
 
-DATA = files("gbump.model.scene") / "data"
+# Beside this file, as the C kernels' sources are: importlib.resources would load tempfile and
+# random with it at every start-up, for a package that is always installed as files.
+DATA = Path(__file__).with_name("data")
 
 BUILTIN_SCENES = {entry.name.removesuffix(".toml"): entry.read_text()
                   for entry in sorted(DATA.iterdir(), key=lambda entry: entry.name) if entry.name.endswith(".toml")}
