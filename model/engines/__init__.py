@@ -22,8 +22,6 @@ import tomllib
 from functools import cache
 from pathlib import Path
 
-from gbump.model.engines.gouraud import NAME as GOURAUD
-
 __all__ = ["ENGINES", "ENGINE_NAMES", "GOURAUD", "Engine", "FragmentAttributes", "render_engine", "descriptions"]
 
 
@@ -35,6 +33,10 @@ def descriptions() -> dict:
 
 # The surveyed engines in engines.toml's order; each is the module of its name, '-' written '_'.
 _SURVEYED = tuple(descriptions())
+
+# The Gouraud bump engine's name, given here rather than by gouraud.py: that module (its cost
+# and the ops it counts with) loads only for a comparison, not for ``gbump render``'s options.
+GOURAUD = "gouraud"
 
 # What ``gbump render --engine`` accepts: the Gouraud bump engine first (the default).
 ENGINE_NAMES = (GOURAUD, *_SURVEYED)

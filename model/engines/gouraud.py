@@ -15,11 +15,11 @@ from __future__ import annotations
 
 from gbump.model.config import EngineConfig
 from gbump.model.spec.record_fields import interpolates
+from gbump.model.engines import GOURAUD as NAME
 from gbump.model.engines.ops import DOT, LOOKUP, POWER, TEXTURE, OpCount, Ops, interpolated
 
 __all__ = ["NAME", "TITLE", "gouraud_ops"]
 
-NAME = "gouraud"
 TITLE = "Gouraud bump mapping (this engine)"
 
 
