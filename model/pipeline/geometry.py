@@ -30,7 +30,8 @@ __all__ = ["SceneGeometry", "bump_frames", "vertex_colors", "float_bump_states",
 _TINY = 1e-12
 
 
-@dataclass
+# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
+@dataclass(eq=False, repr=False)
 class SceneGeometry:
     """All objects of a scene in world space, concatenated in scene order.
 

@@ -42,7 +42,8 @@ _FRAME_NAMES = ("t", "b", "n", "zero_area", "degenerate_uv")
 _TANGENT_NAMES = ("tu", "tv")
 
 
-@dataclass
+# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
+@dataclass(eq=False, repr=False)
 class PreparedScene:
     """Attributes: ``scene``, ``cfg``, ``geometry`` (SceneGeometry), ``frames`` (per-triangle
     T, B, N, zero_area, degenerate_uv), ``tangents`` (per-vertex u and v directions),

@@ -34,7 +34,8 @@ __all__ = ["Setup", "Spans", "Fragments", "setup_triangles", "join_setups", "dep
 _BATCH_AREA = 1 << 21  # candidate pixels per rasterization pass
 
 
-@dataclass
+# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
+@dataclass(eq=False, repr=False)
 class Setup:
     """The drawn pieces (clipped, snapped, front-facing), in stream order.
 
@@ -71,7 +72,8 @@ class Setup:
     half: int
 
 
-@dataclass
+# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
+@dataclass(eq=False, repr=False)
 class Spans:
     """Non-empty spans: ``piece``, pixel row ``y``, first and last pixel ``x0``, ``x1`` (each (R,))."""
 
@@ -81,7 +83,8 @@ class Spans:
     x1: np.ndarray
 
 
-@dataclass
+# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
+@dataclass(eq=False, repr=False)
 class Fragments:
     """Fragments that passed the early depth test, in stream order (each (N,))."""
 

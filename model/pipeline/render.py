@@ -49,7 +49,8 @@ _PARALLEL_FRAGMENTS = 1 << 17
 _PARALLEL_TRIANGLES = 1 << 13   # a run of triangles worth setting up on a thread of its own
 
 
-@dataclass
+# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
+@dataclass(eq=False, repr=False)
 class Frame:
     """One scene at one size after geometry, rasterization and the depth test.
 
@@ -90,7 +91,8 @@ class Frame:
         return linear_attribute(self.setup, self.spans, self.fragments, self.corner_colors, self.span_edges())
 
 
-@dataclass
+# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
+@dataclass(eq=False, repr=False)
 class RenderResult:
     """One rendered frame.
 
@@ -158,7 +160,8 @@ def add_time(timings, name, start):
     return now
 
 
-@dataclass
+# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
+@dataclass(eq=False, repr=False)
 class Scan:
     """One scene at one size after geometry and triangle set-up, before any pixel.
 

@@ -25,7 +25,8 @@ __all__ = ["Map2D", "BumpMap", "FILTERS", "make_bump_map", "make_texture"]
 FILTERS = ("nearest", "bilinear")
 
 
-@dataclass
+# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
+@dataclass(eq=False, repr=False)
 class Map2D:
     """Values (rows, cols, channels) over the unit tile, repeated ``repeat`` times over [0, 1]²."""
 

@@ -24,7 +24,9 @@ from gbump.model.scene.description import Camera
 __all__ = ["View", "make_view"]
 
 
-@dataclass(frozen=True)
+# No __eq__, __hash__ or __repr__ (each a compilation at import): its matrices compare element-wise, and
+# nothing prints it.
+@dataclass(frozen=True, eq=False, repr=False)
 class View:
     camera: Camera
     width: int

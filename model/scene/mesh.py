@@ -23,7 +23,8 @@ POSITION_LIMIT = 1e6
 __all__ = ["Mesh", "sphere", "torus", "cylinder", "rectangle", "teapot", "grid_triangles", "smooth_normals"]
 
 
-@dataclass
+# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
+@dataclass(eq=False, repr=False)
 class Mesh:
     """An indexed triangle mesh.
 

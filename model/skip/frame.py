@@ -60,7 +60,8 @@ def cone_tile(rows: int, cols: int, limit: int = TILE) -> int:
     return tile
 
 
-@dataclass
+# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
+@dataclass(eq=False, repr=False)
 class MapCones:
     """The tile cones of one object's bump map: ``cos`` and ``length`` (tiles_v, tiles_u),
     the ``tile`` side, the map's ``size`` (cols, rows) and ``repeat`` (u, v)."""

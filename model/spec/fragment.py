@@ -289,7 +289,8 @@ def slot_vector(cfg: EngineConfig, tri, name, i, t, bary):
     return tri[name][i].take(t, axis=1)
 
 
-@dataclass
+# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
+@dataclass(eq=False, repr=False)
 class StageInputs:
     """What the light slots of one chunk of fragments read, each built once.
 

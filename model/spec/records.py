@@ -113,7 +113,8 @@ def float_fragment_dtype(cfg: EngineConfig) -> np.dtype:
     return record_dtype("fragment", cfg, "float")
 
 
-@dataclass
+# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
+@dataclass(eq=False, repr=False)
 class FragmentStream:
     """Everything the fragment stage (model or RTL) receives for one frame.
 
@@ -144,7 +145,8 @@ class FragmentStream:
         return p[None] if p.ndim == 2 else p
 
 
-@dataclass
+# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
+@dataclass(eq=False, repr=False)
 class FloatFragmentStream:
     """The float64 counterpart of :class:`FragmentStream` (no tables: exact powers)."""
 
