@@ -28,6 +28,8 @@ __all__ = ["View", "make_view"]
 # nothing prints it.
 @dataclass(frozen=True, eq=False, repr=False)
 class View:
+    """The camera's view of a ``width`` × ``height`` frame: its view and projection matrices."""
+
     camera: Camera
     width: int
     height: int

@@ -83,6 +83,9 @@ class SpotLight(PointLight):
 
 @dataclass(frozen=True)
 class Material:
+    """An object's surface: OpenGL's colours and shininess, its colour texture, and where each
+    blending unit adds to it (``UNIT_SETTINGS``)."""
+
     diffuse: tuple = (0.8, 0.8, 0.8)
     specular: tuple = (0.0, 0.0, 0.0)
     shininess: float = 0.0
@@ -107,6 +110,9 @@ class Material:
 
 @dataclass(frozen=True)
 class BumpSpec:
+    """An object's bump map: a height pattern (or an image file) of ``size`` texels with its
+    ``params``, tiled ``repeat`` times over the texture coordinates and read with ``filter``."""
+
     pattern: str = "flat"
     size: tuple | None = (256, 256)   # (cols, rows) texels; None: an image pattern's own size
     repeat: tuple = (1.0, 1.0)
@@ -117,6 +123,8 @@ class BumpSpec:
 
 @dataclass(frozen=True)
 class MeshSpec:
+    """An object's mesh: a built-in kind (``MESH_KINDS``) with its ``params``, or an OBJ ``file``."""
+
     kind: str
     params: dict = field(default_factory=dict)
     file: str | None = None
@@ -124,6 +132,8 @@ class MeshSpec:
 
 @dataclass(frozen=True)
 class SceneObject:
+    """One object of a scene: its mesh, material and bump map, placed in the world by ``transform``."""
+
     mesh: MeshSpec
     material: Material
     bump: BumpSpec
@@ -134,6 +144,8 @@ class SceneObject:
 
 @dataclass(frozen=True)
 class Scene:
+    """A scene: its camera, lights and objects, the global ambient light and the background colour."""
+
     name: str
     source: str                       # file name or "built-in scene 'name'"
     base_dir: Path                    # where relative file names are resolved

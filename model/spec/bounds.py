@@ -31,6 +31,9 @@ __all__ = ["StageBounds", "SpecularProfile", "fragment_error_bound", "power_modu
 
 @dataclass(frozen=True)
 class StageBounds:
+    """What :func:`fragment_error_bound` gives: the largest error of each quantity of the fragment
+    stage against its float counterpart, up to the output colour."""
+
     normal: float        # |B_q - B|, vector norm
     vector: float        # |H_q - H|
     dot: float           # |B_q·H_q - B·H|
