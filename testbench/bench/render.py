@@ -14,6 +14,8 @@ float on the CPU — through moderngl/EGL. In one run, on ``bench-torus``:
   ``--frames``), and its stages;
 - the whole ``gbump render`` process (median of three, after one that fills
   the asset, bound and bytecode caches), start-up and imports included;
+- its start-up: from the process's start to its first work, the scene's
+  assets (median of nine, warm);
 - ``gbump cosim`` at the same size as a whole process (median of three):
   fragment-light cycles per second end to end, first with the model's stream cached from an
   earlier run (the repeated co-simulation) and the RTL's share of it;
@@ -40,7 +42,8 @@ from pathlib import Path
 
 import numpy as np
 
-GOALS = {"frame": 3.0, "process": 6.0, "cosim_cycles_per_s": 2e6, "peak_8192_bytes": 4e9, "palette_4096_s": 5.0}
+GOALS = {"frame": 3.0, "process": 6.0, "startup_s": 0.3, "cosim_cycles_per_s": 2e6, "peak_8192_bytes": 4e9,
+         "palette_4096_s": 5.0}
 STAGES = ("geometry", "raster", "stream", "fragment", "compose")
 
 
@@ -117,6 +120,40 @@ def time_process(size: int, runs: int = 3):
     _child(command)
     times = [_child(command)[0] for _ in range(runs)]
     return {"process_s": statistics.median(times), "runs_s": times}
+
+
+# The child of :func:`time_startup`: ``gbump`` as its command runs it, ended at the render's first
+# work (``prepare_scene``, the scene's assets) with the time printed.
+_TO_FIRST_WORK = """
+import os, sys, time
+import gbump.model.pipeline.prepare as prepare
+def first_work(*args, **kwargs):
+    print(time.time(), flush=True)
+    os._exit(0)
+prepare.prepare_scene = first_work
+sys.argv = ["gbump", *sys.argv[1:]]
+from gbump.__main__ import cli
+cli()
+"""
+
+
+def time_startup(size: int, runs: int = 9):
+    """Seconds from the start of a ``gbump render`` process to its first work (median of
+    ``runs``, after one that fills the bytecode cache), and each run's."""
+
+    def once(command):
+        start = time.time()
+        done = subprocess.run(command, capture_output=True, text=True, env=_warm_environment())
+        if done.returncode != 0 or not done.stdout.strip():
+            raise RuntimeError(f"start-up: {(done.stderr or 'no time printed').strip().splitlines()[-1]}")
+        return float(done.stdout) - start
+
+    with tempfile.TemporaryDirectory() as folder:   # the image is never written: the child ends first
+        command = [sys.executable, "-c", _TO_FIRST_WORK, "render", "bench-torus", "--size", f"{size}x{size}",
+                   "-o", str(Path(folder) / "frame.png")]
+        once(command)
+        times = [once(command) for _ in range(runs)]
+    return {"startup_s": statistics.median(times), "runs_s": times}
 
 
 def _warm_environment() -> dict:
@@ -197,7 +234,8 @@ def time_palettes(patterns, side: int = 4096):
 def measure(size: int, frames: int, peer: Path, memory_sizes, cosim: bool = True,
             palettes=("sphere-caps",)) -> dict:
     before, note = run_peer(peer, size)
-    report = {"size": size, "goals": GOALS, "model": time_model(size, frames), "process": time_process(size)}
+    report = {"size": size, "goals": GOALS, "model": time_model(size, frames), "process": time_process(size),
+              "startup": time_startup(size)}
     if cosim:
         report["cosim"] = time_cosim(size)
     report["memory"] = peak_memory(memory_sizes)
@@ -243,6 +281,10 @@ def table(report) -> list[str]:
     p = report["process"]
     lines.append(f"| whole `gbump render` process (median of 3, warm) | {p['process_s'] * 1e3:.0f} ms"
                  + (f", **{ratio['process']:.2f}×** llvmpipe" if ratio else "") + f" | ≤ {GOALS['process']:g}× |")
+    if "startup" in report:
+        u = report["startup"]["runs_s"]
+        lines.append(f"| its start-up to the first work, median of {len(u)} warm ({min(u):.3f} to {max(u):.3f} s) | "
+                     f"{report['startup']['startup_s']:.3f} s | ≤ {GOALS['startup_s']:g} s |")
     c = report.get("cosim")
     if c:
         lines.append(f"| `gbump cosim` process, model's stream cached, head start {c['head_start']}, "
