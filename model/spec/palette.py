@@ -78,7 +78,8 @@ def build_palette(cfg: EngineConfig, normal_map, iterations: int = 24, seed: int
         centres = np.vstack([_UNPERTURBED, others])[:size]
     padded = np.vstack([centres, np.repeat(centres[:1], size - len(centres), axis=0)])
     index = _encode_groups(padded, points, first, group)
-    angles = np.degrees(np.arccos(np.clip(_dot_rows(points, padded, index), -1.0, 1.0)))
+    angles = _dot_rows(points, padded, index)
+    np.degrees(np.arccos(np.clip(angles, -1.0, 1.0, out=angles), out=angles), out=angles)
     if texel is not None:
         index, angles = index.take(texel), angles.take(texel)
     dtype = np.uint8 if size <= 256 else np.uint16
@@ -175,11 +176,17 @@ def _unit(rows):
 
 def _dot_rows(points, entries, index):
     """``np.einsum("ij,ij->i", points, entries[index])`` a column at a time, without the gathered
-    rows: einsum sums the three products as (x + z) + y, and so does this."""
+    rows: einsum sums the three products as (x + z) + y, and so does this (in two arrays, each
+    written in place: a map's every temporary would be fresh memory to fault in)."""
     x, y, z = points.T
-    dot = x * entries[:, 0].take(index)
-    dot += z * entries[:, 2].take(index)
-    dot += y * entries[:, 1].take(index)
+    dot = entries[:, 0].take(index)
+    dot *= x
+    term = entries[:, 2].take(index)
+    term *= z
+    dot += term
+    np.take(entries[:, 1], index, out=term)
+    term *= y
+    dot += term
     return dot
 
 
@@ -305,22 +312,24 @@ def _sorted_groups(steps):
     packed >>= np.uint64(bits)
     tie = np.flatnonzero(packed[1:] == packed[:-1])
     del packed
+    new = np.ones(n, bool)   # where a group starts: at every row whose high bits are its own
     if len(tie):
         # The tied rows lie in runs of equal high bits, the runs in their order; ordering them all by
         # the whole key (whose order is the high bits' order) and z keeps each in its run, and a
-        # stable sort keeps equal rows in the order of their numbers.
+        # stable sort keeps equal rows in the order of their numbers. Equal rows tie, so only tied
+        # rows can belong to a group of more than one.
         runs = np.union1d(tie, tie + 1)
         within = order[runs]
-        order[runs] = within[np.lexsort((steps[within, 2], key[within]))]
-    key = key.take(order)
-    z = steps[:, 2].take(order)
-    new = np.empty(n, bool)
-    new[0] = True
-    np.not_equal(key[1:], key[:-1], out=new[1:])
-    new[1:] |= z[1:] != z[:-1]
+        key, z = key[within], steps[within, 2]
+        by = np.lexsort((z, key))
+        order[runs] = within[by]
+        key, z = key[by], z[by]
+        new[runs[1:][(key[1:] == key[:-1]) & (z[1:] == z[:-1])]] = False
     starts = np.flatnonzero(new)
+    number = np.cumsum(new, dtype=np.intp)
+    number -= 1
     group = np.empty(n, np.intp)
-    group[order] = np.cumsum(new) - 1
+    group[order] = number
     return order[starts], group, np.diff(starts, append=n)
 
 
