@@ -103,6 +103,32 @@ def test_palette_of_repeated_and_distinct_normals_as_by_whole_rows():
     assert np.array_equal(pal.indices.reshape(-1), encode_normals(centres, flat))
 
 
+@pytest.mark.parametrize("repeats", [True, False])
+def test_the_palette_is_one_whether_or_not_the_raw_rows_are_grouped_first(repeats, monkeypatch):
+    # Both ways through _distinct, on a map whose rows mostly differ but also repeat, and round alike
+    # with zeros of both signs: the same palette, indices and errors, and the specification's.
+    import gbump.model.spec.palette as palette
+
+    rng = np.random.default_rng(9)
+    normals = rng.normal(size=(96, 80, 3)) * [0.3, 0.3, 1]
+    normals[::7] = [0.0, 0.0, 1.0]
+    normals[:, ::5] = [-0.0, 0.0, 1.0]
+    normals[1::9] = [1e-12, -1e-12, 1.0]
+    normals[2::11, ::3] = [0.3, -0.2, 0.9]   # a repeated normal that k-means weighs
+    cfg = EngineConfig(palette_index_bits=5)
+    monkeypatch.setattr(palette, "_repeats", lambda bits: repeats)
+    pal = build_palette(cfg, normals)
+    flat = normals.reshape(-1, 3) / np.linalg.norm(normals.reshape(-1, 3), axis=1, keepdims=True)
+    distinct, weights = np.unique(np.round(flat, 9), axis=0, return_counts=True)
+    distinct /= np.linalg.norm(distinct, axis=1, keepdims=True)
+    keep_flat = bool(np.any(distinct @ palette._UNPERTURBED > 1 - 1e-12))
+    centres = palette._spherical_kmeans(distinct, weights.astype(np.float64), 32, keep_flat, 24, 1)
+    others = centres[centres @ palette._UNPERTURBED < 1 - 1e-12]
+    centres = np.vstack([palette._UNPERTURBED, others])[:32]
+    assert keep_flat and np.array_equal(pal.normals, centres)
+    assert np.array_equal(pal.indices.reshape(-1), encode_normals(centres, flat))
+
+
 def _cell_test_points(seed):
     # Clustered and spread normals, both hemispheres, grazing ones, and points halfway between two
     # entries (exact ties), against palettes with repeated entries (as padding makes them).
