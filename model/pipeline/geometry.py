@@ -15,10 +15,9 @@ least aligned with ``N`` made orthogonal to it (counted). No NaN can arise.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
+from gbump.model.holder import holder
 from gbump.model.scene.camera import View
 from gbump.model.config import EngineConfig
 from gbump.model.scene.lighting import opengl_lighting
@@ -30,8 +29,7 @@ __all__ = ["SceneGeometry", "bump_frames", "vertex_colors", "float_bump_states",
 _TINY = 1e-12
 
 
-# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
-@dataclass(eq=False, repr=False)
+@holder
 class SceneGeometry:
     """All objects of a scene in world space, concatenated in scene order.
 

@@ -10,12 +10,12 @@ scene file and key.
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from gbump.model import cache
+from gbump.model.holder import holder
 from gbump.model.pipeline import geometry
 from gbump.model.scene import bumpmap, heightfield
 from gbump.model.scene.bumpmap import BumpMap, Map2D, make_bump_map, make_texture
@@ -42,8 +42,7 @@ _FRAME_NAMES = ("t", "b", "n", "zero_area", "degenerate_uv")
 _TANGENT_NAMES = ("tu", "tv")
 
 
-# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
-@dataclass(eq=False, repr=False)
+@holder
 class PreparedScene:
     """Attributes: ``scene``, ``cfg``, ``geometry`` (SceneGeometry), ``frames`` (per-triangle
     T, B, N, zero_area, degenerate_uv), ``tangents`` (per-vertex u and v directions),

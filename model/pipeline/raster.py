@@ -21,10 +21,10 @@ buffer is simply the last write per pixel.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
 
 import numpy as np
 
+from gbump.model.holder import holder
 from gbump.model.pipeline.clipping import clip_triangles
 from gbump.model.config import EngineConfig
 
@@ -34,8 +34,7 @@ __all__ = ["Setup", "Spans", "Fragments", "setup_triangles", "join_setups", "dep
 _BATCH_AREA = 1 << 21  # candidate pixels per rasterization pass
 
 
-# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
-@dataclass(eq=False, repr=False)
+@holder
 class Setup:
     """The drawn pieces (clipped, snapped, front-facing), in stream order.
 
@@ -72,8 +71,7 @@ class Setup:
     half: int
 
 
-# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
-@dataclass(eq=False, repr=False)
+@holder
 class Spans:
     """Non-empty spans: ``piece``, pixel row ``y``, first and last pixel ``x0``, ``x1`` (each (R,))."""
 
@@ -83,8 +81,7 @@ class Spans:
     x1: np.ndarray
 
 
-# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
-@dataclass(eq=False, repr=False)
+@holder
 class Fragments:
     """Fragments that passed the early depth test, in stream order (each (N,))."""
 

@@ -18,10 +18,11 @@ differ only in what reaches the pixels:
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
 
+from gbump.model.holder import holder
 from gbump.model.metrics import coverage_mask
 from gbump.model.scene.camera import View, make_view
 from gbump.model.pipeline import workers
@@ -49,8 +50,7 @@ _PARALLEL_FRAGMENTS = 1 << 17
 _PARALLEL_TRIANGLES = 1 << 13   # a run of triangles worth setting up on a thread of its own
 
 
-# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
-@dataclass(eq=False, repr=False)
+@holder
 class Frame:
     """One scene at one size after geometry, rasterization and the depth test.
 
@@ -91,8 +91,7 @@ class Frame:
         return linear_attribute(self.setup, self.spans, self.fragments, self.corner_colors, self.span_edges())
 
 
-# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
-@dataclass(eq=False, repr=False)
+@holder
 class RenderResult:
     """One rendered frame.
 
@@ -160,8 +159,7 @@ def add_time(timings, name, start):
     return now
 
 
-# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
-@dataclass(eq=False, repr=False)
+@holder
 class Scan:
     """One scene at one size after geometry and triangle set-up, before any pixel.
 

@@ -9,10 +9,9 @@ normals and renormalizes the result.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
+from gbump.model.holder import holder
 from gbump.model.errors import SceneError
 from gbump.model.scene.heightfield import cylinder_normals, height_field, normals_from_heights
 from gbump.model.image_io import read_image
@@ -25,8 +24,7 @@ __all__ = ["Map2D", "BumpMap", "FILTERS", "make_bump_map", "make_texture"]
 FILTERS = ("nearest", "bilinear")
 
 
-# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
-@dataclass(eq=False, repr=False)
+@holder
 class Map2D:
     """Values (rows, cols, channels) over the unit tile, repeated ``repeat`` times over [0, 1]²."""
 

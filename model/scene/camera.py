@@ -15,18 +15,16 @@ and the ``ideal`` rendering (per pixel) use the local viewer instead.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
+from gbump.model.holder import holder
 from gbump.model.scene.description import Camera
 
 __all__ = ["View", "make_view"]
 
 
-# No __eq__, __hash__ or __repr__ (each a compilation at import): its matrices compare element-wise, and
-# nothing prints it.
-@dataclass(frozen=True, eq=False, repr=False)
+@holder(frozen=True)
 class View:
     """The camera's view of a ``width`` × ``height`` frame: its view and projection matrices."""
 

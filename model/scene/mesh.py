@@ -11,10 +11,9 @@ teapot's Bézier patches.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
+from gbump.model.holder import holder
 from gbump.model.errors import SceneError
 from gbump.model.scene.teapot import teapot_control_points
 
@@ -23,8 +22,7 @@ POSITION_LIMIT = 1e6
 __all__ = ["Mesh", "sphere", "torus", "cylinder", "rectangle", "teapot", "grid_triangles", "smooth_normals"]
 
 
-# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
-@dataclass(eq=False, repr=False)
+@holder
 class Mesh:
     """An indexed triangle mesh.
 

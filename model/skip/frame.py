@@ -26,10 +26,9 @@ triangles dropped before any per-fragment work.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
+from gbump.model.holder import holder
 from gbump.model.cache import digest
 from gbump.model.spec.bound_cache import stage_bounds
 from gbump.model.spec.fast_stage import fast_path_work, fragments_per_triangle
@@ -60,8 +59,7 @@ def cone_tile(rows: int, cols: int, limit: int = TILE) -> int:
     return tile
 
 
-# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
-@dataclass(eq=False, repr=False)
+@holder
 class MapCones:
     """The tile cones of one object's bump map: ``cos`` and ``length`` (tiles_v, tiles_u),
     the ``tile`` side, the map's ``size`` (cols, rows) and ``repeat`` (u, v)."""

@@ -18,10 +18,9 @@ of every value and the error each stage adds.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
+from gbump.model.holder import holder
 from gbump.model.config import UNITS, VECTOR_OF, EngineConfig
 from gbump.model.spec.fixedpoint import mul_unorm, round_shift
 from gbump.model.spec.records import FloatFragmentStream, FragmentStream, check_stream
@@ -289,8 +288,7 @@ def slot_vector(cfg: EngineConfig, tri, name, i, t, bary):
     return tri[name][i].take(t, axis=1)
 
 
-# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
-@dataclass(eq=False, repr=False)
+@holder
 class StageInputs:
     """What the light slots of one chunk of fragments read, each built once.
 

@@ -12,10 +12,9 @@ float records hold the same quantities as float64 (unit vectors, colours in
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
+from gbump.model.holder import holder
 from gbump.model.config import EngineConfig
 from gbump.model.errors import GbumpError
 from gbump.model.spec.record_fields import field_axes, fields_of, interpolates
@@ -113,8 +112,7 @@ def float_fragment_dtype(cfg: EngineConfig) -> np.dtype:
     return record_dtype("fragment", cfg, "float")
 
 
-# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
-@dataclass(eq=False, repr=False)
+@holder
 class FragmentStream:
     """Everything the fragment stage (model or RTL) receives for one frame.
 
@@ -145,8 +143,7 @@ class FragmentStream:
         return p[None] if p.ndim == 2 else p
 
 
-# No __eq__ or __repr__ (each a compilation at import): its arrays compare element-wise, and nothing prints it.
-@dataclass(eq=False, repr=False)
+@holder
 class FloatFragmentStream:
     """The float64 counterpart of :class:`FragmentStream` (no tables: exact powers)."""
 

@@ -143,10 +143,7 @@ def time_startup(size: int, runs: int = 9):
 
     def once(command):
         start = time.time()
-        done = subprocess.run(command, capture_output=True, text=True, env=_warm_environment())
-        if done.returncode != 0 or not done.stdout.strip():
-            raise RuntimeError(f"start-up: {(done.stderr or 'no time printed').strip().splitlines()[-1]}")
-        return float(done.stdout) - start
+        return float(_child(command)[2]) - start   # the child prints the time of its first work
 
     with tempfile.TemporaryDirectory() as folder:   # the image is never written: the child ends first
         command = [sys.executable, "-c", _TO_FIRST_WORK, "render", "bench-torus", "--size", f"{size}x{size}",
