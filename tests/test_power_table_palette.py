@@ -67,9 +67,15 @@ def test_palette_small_maps_are_exact_and_encoding_is_nearest():
     assert np.allclose(np.einsum("ij,ij->i", probe, pal.normals[idx]), best)
 
 
-def test_palette_rejects_nan():
-    with pytest.raises(GbumpError, match="NaN"):
-        build_palette(EngineConfig(), np.full((4, 4, 3), np.nan))
+@pytest.mark.parametrize("bad, match", [(np.nan, "NaN"), (np.inf, "infinite"), (-1e200, "beyond"),
+                                        (0.0, "zero length"), (1e-170, "zero length")])
+def test_palette_rejects_normals_it_cannot_make_unit(bad, match):
+    repeated = np.tile([0.2, -0.1, 1.0], (40, 30, 1))
+    distinct = repeated + np.random.default_rng(1).normal(0, 1e-3, repeated.shape)   # hardly repeat
+    for normals in (repeated, distinct):
+        normals[7, 3] = [bad, bad, bad]
+        with pytest.raises(GbumpError, match=match):
+            build_palette(EngineConfig(), normals)
 
 
 def test_grouping_equals_unique_through_hash_collisions():
@@ -148,12 +154,13 @@ def _cell_test_points(seed):
 @pytest.mark.parametrize("seed", range(3))
 def test_the_nearest_entry_by_cells_is_the_nearest_by_every_dot_product(seed, path, monkeypatch):
     import gbump.model.spec.palette as palette
-    from gbump.model.spec.palette import _SAFE_LEAD, _nearest_by_cells
+    from gbump.model.spec.palette import _SAFE_LEAD, _dot_rows, _encode, _nearest_by_cells
 
     if path == "numpy":
         monkeypatch.setattr(palette, "nearest_compiled", lambda *args: None)
     centres, points = _cell_test_points(seed)
-    best, lead = _nearest_by_cells(centres, points)
+    best, lead, dot = _nearest_by_cells(centres, points)
+    assert dot.tobytes() == _dot_rows(points, centres, best).tobytes()
     dots = points @ centres.T
     order = np.sort(dots, axis=1)
     true_lead = order[:, -1] - order[:, -2]
@@ -163,6 +170,12 @@ def test_the_nearest_entry_by_cells_is_the_nearest_by_every_dot_product(seed, pa
     assert np.all(true_lead[safe] > _SAFE_LEAD - 1e-12)
     assert np.all(lead[~safe] <= _SAFE_LEAD) and np.all(true_lead[~safe] <= 2 * _SAFE_LEAD + 1e-12)
     assert 0 < np.count_nonzero(~safe) < len(points) // 5
+    # The points halfway between entries, whose best by cells is not the matrix product's, are
+    # encoded with every entry, and their dot products made again.
+    specified = encode_normals(centres, points)
+    assert np.count_nonzero(best != specified) > 10
+    index, dot = _encode(centres, points)
+    assert np.array_equal(index, specified) and dot.tobytes() == _dot_rows(points, centres, specified).tobytes()
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -182,6 +195,7 @@ def test_the_compiled_nearest_search_is_the_numpy_search(seed, monkeypatch):
     trusted = (compiled[1] > _SAFE_LEAD) | (specified[1] > _SAFE_LEAD)
     assert np.array_equal(compiled[1] > _SAFE_LEAD, specified[1] > _SAFE_LEAD)
     assert np.array_equal(compiled[0][trusted], specified[0][trusted])
+    assert compiled[2][trusted].tobytes() == specified[2][trusted].tobytes()   # the same dot products
     near = specified[1] <= palette._CELL_MARGIN
     assert np.array_equal(compiled[1] <= palette._CELL_MARGIN, near) and np.count_nonzero(near) > 100
     assert np.allclose(compiled[1][near], specified[1][near], rtol=0, atol=1e-14)
@@ -199,7 +213,7 @@ def test_the_column_steps_are_numpys_row_steps():
 
 
 def test_the_sorted_groups_are_numpys_unique_rows():
-    from gbump.model.spec.palette import _sorted_groups
+    from gbump.model.spec.palette import _number_bits, _packed, _sorted_groups
 
     rng = np.random.default_rng(3)
     b = 10 ** 9
@@ -209,12 +223,36 @@ def test_the_sorted_groups_are_numpys_unique_rows():
                       np.c_[np.full(300, 7), rng.integers(0, 1 << 14, 300), rng.integers(-3, 4, 300)]])
     rows = np.vstack([rows, rows[rng.integers(0, len(rows), 2000)]])   # and repeated rows
     rows = rows[rng.permutation(len(rows))]
-    for case in (rows, rows * 3, rows[:1], rows[:2]):   # * 3: beyond ±1e9
-        unique, first, group, counts = np.unique(case, axis=0, return_index=True, return_inverse=True,
-                                                 return_counts=True)
-        ours = _sorted_groups(case)
-        assert np.array_equal(ours[0], first)
-        assert np.array_equal(ours[1], group.reshape(-1)) and np.array_equal(ours[2], counts)
+    for case in (rows, rows[:1], rows[:2]):
+        _, first, counts = np.unique(case, axis=0, return_index=True, return_counts=True)
+        order, starts = _sorted_groups(_packed(case, _number_bits(len(case))), lambda which: case[which])
+        assert np.array_equal(order, np.lexsort(case.T[::-1]))   # by x, y, z, then row number
+        assert np.array_equal(order[starts], first)
+        assert np.array_equal(np.diff(starts, append=len(case)), counts)
+    assert _packed(rows * 3, _number_bits(len(rows))) is None   # beyond ±1e9: no key
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 1000, 70_001])
+def test_the_compiled_unit_keys_are_the_numpy_keys(n):
+    # Rows of every scale, with zeros of both signs, exact halves of a step (rint's ties to even)
+    # and rows along an axis; a row of zeros leaves the grouping to NumPy.
+    from gbump.model.spec.compiled_keys import unit_keys_compiled
+    from gbump.model.spec.palette import _number_bits, _unit_keys
+
+    rng = np.random.default_rng(n)
+    rows = rng.normal(size=(n, 3)) * np.exp(rng.uniform(-30, 30, (n, 1)))
+    rows[::5, :2] = [-0.0, 0.0]
+    rows[1::7] = [[0.5e-9, -2.5e-9, 1.0]]
+    rows[2::11] = [[0.0, -3.0, 0.0]]
+    bits = _number_bits(n)
+    compiled = unit_keys_compiled(rows, bits)
+    if compiled is None:
+        pytest.skip("no C compiler")
+    for ours, specified in zip(compiled, _unit_keys(rows, bits)):
+        assert ours.dtype == specified.dtype and ours.tobytes() == specified.tobytes()
+    rows[n // 2] = 0.0
+    with np.errstate(invalid="ignore"):   # 0 / 0
+        assert unit_keys_compiled(rows, bits) is None and _unit_keys(rows, bits)[1] is None
 
 
 @settings(max_examples=60, deadline=None)
@@ -244,6 +282,7 @@ def test_the_palette_with_the_compiled_kernels_is_the_numpy_palette(pattern, mon
     compiled = build_palette(EngineConfig(), normals)
     monkeypatch.setattr(palette, "group_round_compiled", lambda *args: None)
     monkeypatch.setattr(palette, "nearest_compiled", lambda *args: None)
+    monkeypatch.setattr(palette, "unit_keys_compiled", lambda *args: None)
     specified = build_palette(EngineConfig(), normals)
     assert compiled.normals.tobytes() == specified.normals.tobytes()
     assert np.array_equal(compiled.codes, specified.codes) and np.array_equal(compiled.indices, specified.indices)

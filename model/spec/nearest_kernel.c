@@ -9,7 +9,9 @@
  * candidates. The dot products may round otherwise than NumPy's (by 1e-16),
  * far inside the margins: the caller trusts a best entry only where its lead
  * exceeds _SAFE_LEAD, and weighs the other points with every entry
- * (tests/test_power_table_palette.py holds the palettes equal). */
+ * (tests/test_power_table_palette.py holds the palettes equal). The dot
+ * product with a point's best entry is summed as _dot_rows sums it, (x + z) + y:
+ * it is that function's, bit for bit. */
 
 #include <math.h>
 #include <stdint.h>
@@ -25,6 +27,7 @@ struct gbump_nearest {
     double margin;           /* _CELL_MARGIN */
     int64_t *best;           /* out, n */
     double *lead;            /* out, n: inf where the cell has one candidate */
+    double *dot;             /* out, n: the dot product with the best entry */
     int32_t *cell;           /* scratch, n */
 };
 
@@ -85,11 +88,6 @@ int gbump_nearest(struct gbump_nearest *s) {
         const double *p = s->points + 3 * i;
         const int64_t c = s->cell[i], a = start[c], b = start[c + 1];
         int64_t best = candidates[a];
-        if (b - a == 1) {
-            s->best[i] = best;
-            s->lead[i] = INFINITY;
-            continue;
-        }
         double first = dot(p, s->centres + 3 * best), second = -INFINITY;
         for (int64_t k = a + 1; k < b; ++k) {
             const double v = dot(p, s->centres + 3 * (int64_t)candidates[k]);
@@ -102,7 +100,8 @@ int gbump_nearest(struct gbump_nearest *s) {
             }
         }
         s->best[i] = best;
-        s->lead[i] = first - second;
+        s->lead[i] = first - second;   /* inf where the cell has one candidate */
+        s->dot[i] = first;
     }
     status = 0;
 done:

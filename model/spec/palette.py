@@ -18,12 +18,14 @@ from gbump.model.errors import GbumpError
 from gbump.model.interrupt import at_once
 from gbump.model.progress import shown
 from gbump.model.spec.compiled_groups import group_round_compiled
+from gbump.model.spec.compiled_keys import unit_keys_compiled
 from gbump.model.spec.compiled_nearest import nearest_compiled
 from gbump.model.spec.fixedpoint import signed_code
 
 __all__ = ["Palette", "build_palette", "encode_normals"]
 
 _UNPERTURBED = np.array([0.0, 0.0, 1.0])
+_LARGEST = 1e150
 
 
 @dataclass
@@ -63,9 +65,11 @@ def encode_normals(palette_normals, normals, chunk: int = 1 << 14):
 def build_palette(cfg: EngineConfig, normal_map, iterations: int = 24, seed: int = 1) -> Palette:
     """Cluster ``normal_map`` (…, 3, unit vectors) into ``cfg.palette_entries`` orientations."""
     raw = np.asarray(normal_map, dtype=np.float64).reshape(-1, 3)
-    if len(raw) == 0 or not np.all(np.isfinite(raw)):
-        raise GbumpError("normal map for the palette is empty or holds NaN/infinite values")
-    points, texel, group, first, weights, distinct = _distinct(raw)
+    # Two passes and no temporary: NaN fails either comparison, and x² of a component beyond
+    # 1e150 would overflow the norm.
+    if len(raw) == 0 or not (-_LARGEST < raw.min() and raw.max() < _LARGEST):
+        raise GbumpError("normal map for the palette is empty or holds NaN, infinite or beyond ±1e150 values")
+    points, texel, weights, distinct = _distinct(raw)
     size = cfg.palette_entries
     keep_flat = _holds_flat(points)
     if len(distinct) <= size:
@@ -77,8 +81,7 @@ def build_palette(cfg: EngineConfig, normal_map, iterations: int = 24, seed: int
         others = centres[centres @ _UNPERTURBED < 1 - 1e-12]
         centres = np.vstack([_UNPERTURBED, others])[:size]
     padded = np.vstack([centres, np.repeat(centres[:1], size - len(centres), axis=0)])
-    index = _encode_groups(padded, points, first, group)
-    angles = _dot_rows(points, padded, index)
+    index, angles = _encode(padded, points)
     np.degrees(np.arccos(np.clip(angles, -1.0, 1.0, out=angles), out=angles), out=angles)
     if texel is not None:
         index, angles = index.take(texel), angles.take(texel)
@@ -96,30 +99,48 @@ def _distinct(raw):
     """The distinct normals of the (n, 3) ``raw`` normals, as the palette weighs them: each normal
     made unit and rounded to 1e-9, equal rounded rows counted once (−0 and 0 alike).
 
-    Returns ``(points, texel, group, first, weights, distinct)``: the unit normals of the map's
-    distinct rows and each row's point (``texel``, None where each row is its own point), each
-    point's group of points that round alike (``group``) and the first point of each (``first``);
-    then, in order of the rounded x, then y, then z (``np.unique``'s order), how many rows each
-    group stands for (``weights``) and its rounding made unit again (``distinct``, rows made
-    when asked for: :class:`_Rounded`).
+    Returns ``(points, texel, weights, distinct)``: the unit normals of the map's distinct rows
+    and each row's point (``texel``, None where each row is its own point); then, in order of the
+    rounded x, then y, then z (``np.unique``'s order), how many rows each rounded row stands for
+    (``weights``) and the rounded rows made unit again (``distinct``, rows made when asked for:
+    :class:`_Rounded`).
     """
     bits = np.ascontiguousarray(raw).view(np.uint64)
     if _repeats(bits):
         # Every per-normal step runs once per distinct row (bit for bit; a 4096² map of sphere
         # caps has 20 times fewer), and ``texel`` spreads the results back to the rows exactly.
         unique, texel, counts = _groups(bits)
-        points = _unit(np.take(raw, unique, axis=0))
+        rows = np.take(raw, unique, axis=0)
     else:
-        texel, counts, points = None, None, _unit(raw)
-    # ``np.round(points, 9)`` is rint(points·1e9)/1e9, so equal rounded rows are equal integer
-    # rows (−0 and 0 alike, as np.unique compares them).
+        rows, texel, counts = raw, None, None
+    number = _number_bits(len(rows))
+    with np.errstate(invalid="ignore", divide="ignore"):   # a row of zeros: told just below
+        points, packed = unit_keys_compiled(rows, number) or _unit_keys(rows, number)
+    if packed is None:   # a unit row's steps lie in ±1e9; NaN's do not
+        raise GbumpError("normal map for the palette holds a normal of zero length (or too short to make unit)")
+    order, starts = _sorted_groups(packed, lambda which: _steps(np.take(points, which, axis=0)))
+    del packed
+    if counts is None:
+        weights = np.diff(starts, append=len(order))
+    else:
+        weights = np.add.reduceat(counts.take(order), starts)
+    return points, texel, weights, _Rounded(points, order.take(starts))
+
+
+def _unit_keys(rows, bits: int):
+    """``(points, packed)``: the (n, 3) ``rows`` made unit (:func:`_unit`) and the keys that sort
+    their steps (:func:`_steps`, :func:`_packed` with row numbers of ``bits`` bits; None where a
+    step lies beyond ±1e9). The specification of ``keys_kernel.c``."""
+    points = _unit(rows)
+    return points, _packed(_steps(points), bits)
+
+
+def _steps(points):
+    """Unit rows rounded in steps of 1e-9, as integers: ``np.round(points, 9)`` is
+    rint(points·1e9)/1e9, so equal rounded rows are equal step rows (−0 and 0 alike, as
+    np.unique compares them)."""
     scaled = points * 1e9
-    steps = np.rint(scaled, out=scaled).astype(np.int64)
-    del scaled
-    first, group, weights = _sorted_groups(steps)
-    if counts is not None:
-        weights = np.bincount(group, weights=counts, minlength=len(first)).astype(np.int64)
-    return points, texel, group, first, weights, _Rounded(points, first)
+    return np.rint(scaled, out=scaled).astype(np.int64)
 
 
 class _Rounded:
@@ -190,22 +211,22 @@ def _dot_rows(points, entries, index):
     return dot
 
 
-# Normals that round alike differ by at most 1e-9 a component, their dot products with a unit
-# palette orientation by less than 2e-9: a lead larger than this keeps the group's nearest entry.
+# The nearest-entry search's dot products may round otherwise than the matrix product's of
+# encode_normals (by 1e-16): a lead larger than this keeps its best entry under either rounding.
 _SAFE_LEAD = 1e-8
 
 
-def _encode_groups(palette_normals, flat, first, group):
-    """``encode_normals(palette_normals, flat)``, evaluated once per group of normals that round
-    alike where one entry leads the group's first normal by more than any member can differ;
-    the other groups' normals are encoded one by one."""
-    heads = np.take(flat, first, axis=0)   # (a row gather, 4 times faster than flat[first])
-    best, lead = _nearest_by_cells(np.asarray(palette_normals, dtype=np.float64), heads)
-    index = best.take(group)
-    close = np.flatnonzero((lead <= _SAFE_LEAD).take(group))
+def _encode(palette_normals, points):
+    """``encode_normals(palette_normals, points)`` and each point's dot product with its entry
+    (as :func:`_dot_rows` makes it): the nearest-entry search by cells, then every entry weighed
+    for the points whose best entry leads the next by too little to trust."""
+    best, lead, dot = _nearest_by_cells(np.asarray(palette_normals, dtype=np.float64), points)
+    close = np.flatnonzero(lead <= _SAFE_LEAD)
     if len(close):
-        index[close] = encode_normals(palette_normals, flat[close])
-    return index
+        near = np.take(points, close, axis=0)
+        best[close] = encode_normals(palette_normals, near)
+        dot[close] = _dot_rows(near, palette_normals, best[close])
+    return best, dot
 
 
 # The cells of the nearest-entry search: a grid of the (x, y) plane per sign of z, with about
@@ -219,8 +240,9 @@ _CELL_CHUNK = 1 << 18
 
 
 def _nearest_by_cells(centres, points):
-    """Per unit ``point``: the entry of ``centres`` (P, 3) with the largest dot product, and
-    its lead over the next entry (inf where no other entry comes within ``_CELL_MARGIN``).
+    """Per unit ``point``: the entry of ``centres`` (P, 3) with the largest dot product, its
+    lead over the next entry (inf where no other entry comes within ``_CELL_MARGIN``) and the
+    dot product with it (as :func:`_dot_rows` makes it).
 
     Each point n lies in a cell of nearby points, one of which, m, stands for
     it, within the cell's spread r ≥ |n − m|. With b m's best entry, any entry
@@ -282,36 +304,54 @@ def _nearest_by_cells(centres, points):
             value = dots[at, top]
             dots[at, top] = -np.inf
             lead[rows] = value - dots.max(axis=1)
-    return best, lead
+    return best, lead, _dot_rows(points, centres, best)
 
 
-def _sorted_groups(steps):
-    """``np.unique(steps, axis=0, return_index=True, return_inverse=True, return_counts=True)``
-    of (n, 3) integer steps, without the unique rows: (the first row of each group, each row's
-    group, each group's size), the groups in order of x, then y, then z.
+# A unit normal's rounding to 1e-9 in steps: integers in [-_STEPS, _STEPS].
+_STEPS = 10 ** 9
 
-    Where the steps lie in [-1e9, 1e9], as a unit normal's do, x and y make one
-    key below 2**62. Its high bits and the row's number make one uint64, and
-    sorting those values (several times faster than an argsort) orders the
-    rows by x and y, except among rows whose high bits tie: only those are
-    ordered again, by the whole key and then by z. Equal rows are then
-    neighbours, in the order of their numbers.
+
+def _number_bits(n: int) -> int:
+    """The bits of a row's number among ``n`` rows that :func:`_packed` keeps (at least 2)."""
+    return max((n - 1).bit_length(), 2)
+
+
+def _keys(steps):
+    """Each row's x and y steps in one key below 2**62, in their order: (x + b)(2b + 1) + (y + b)."""
+    b = _STEPS
+    return (steps[:, 0] + b) * (2 * b + 1) + (steps[:, 1] + b)
+
+
+def _packed(steps, bits: int):
+    """Each row's key (:func:`_keys`) without its ``bits − 2`` low bits, then the row's number in
+    ``bits`` bits, as one uint64 (62 − (bits − 2) + bits = 64); None where a step lies beyond ±1e9."""
+    if len(steps) and (steps.max() > _STEPS or steps.min() < -_STEPS):
+        return None
+    packed = (_keys(steps) >> (bits - 2)).view(np.uint64) << np.uint64(bits)
+    packed |= np.arange(len(steps), dtype=np.uint64)
+    return packed
+
+
+def _sorted_groups(packed, steps_of):
+    """Rows of integer steps in ``np.unique(steps, axis=0)``'s order, from their packed keys
+    (:func:`_packed`, sorted here in place) and ``steps_of(rows)``, the steps of the rows
+    numbered ``rows``: ``(order, starts)``, the row numbers ordered by x, then y, then z, then
+    number (``np.lexsort((z, y, x))``), and where each group of equal rows starts in ``order``.
+    So np.unique's first rows are ``order[starts]`` and its counts ``np.diff(starts, append=n)``.
+
+    Sorting the packed keys, several times faster than an argsort, orders the
+    rows by x and y, except among rows whose keys' high bits tie: only the
+    steps of those are asked for, to order them again by the whole key and
+    then by z, and only they are compared for equality.
     """
-    b = 10 ** 9
-    n = len(steps)
-    if n < 2 or steps.max() > b or steps.min() < -b:
-        _, first, group, counts = np.unique(steps, axis=0, return_index=True, return_inverse=True,
-                                            return_counts=True)
-        return first, group.reshape(-1), counts
-    key = (steps[:, 0] + b) * (2 * b + 1) + (steps[:, 1] + b)   # < (2b + 1)² < 2**62
-    bits = max((n - 1).bit_length(), 2)                          # of a row's number
-    packed = (key >> (bits - 2)).view(np.uint64) << np.uint64(bits)   # 62 - (bits - 2) + bits = 64
-    packed |= np.arange(n, dtype=np.uint64)
+    n = len(packed)
+    bits = _number_bits(n)
     packed.sort()
-    order = (packed & np.uint64((1 << bits) - 1)).astype(np.intp)
-    packed >>= np.uint64(bits)
-    tie = np.flatnonzero(packed[1:] == packed[:-1])
-    del packed
+    high = packed >> np.uint64(bits)
+    tie = np.flatnonzero(high[1:] == high[:-1])
+    del high
+    packed &= np.uint64((1 << bits) - 1)
+    order = packed.view(np.intp)   # the row numbers, below 2**bits
     new = np.ones(n, bool)   # where a group starts: at every row whose high bits are its own
     if len(tie):
         # The tied rows lie in runs of equal high bits, the runs in their order; ordering them all by
@@ -320,17 +360,13 @@ def _sorted_groups(steps):
         # rows can belong to a group of more than one.
         runs = np.union1d(tie, tie + 1)
         within = order[runs]
-        key, z = key[within], steps[within, 2]
+        tied = steps_of(within)
+        key, z = _keys(tied), tied[:, 2]
         by = np.lexsort((z, key))
         order[runs] = within[by]
         key, z = key[by], z[by]
         new[runs[1:][(key[1:] == key[:-1]) & (z[1:] == z[:-1])]] = False
-    starts = np.flatnonzero(new)
-    number = np.cumsum(new, dtype=np.intp)
-    number -= 1
-    group = np.empty(n, np.intp)
-    group[order] = number
-    return order[starts], group, np.diff(starts, append=n)
+    return order, np.flatnonzero(new)
 
 
 def _groups(rows, salt: int = 0):
