@@ -138,7 +138,9 @@ def test_the_render_bench_times_start_up_to_the_first_work():
 
     startup = time_startup(64, runs=1)
     assert len(startup["runs_s"]) == 1 and 0 < startup["startup_s"] < 60
+    assert len(startup["numpy_runs_s"]) == 1 and 0 < startup["numpy_s"] < 60
     lines = table({"size": 64, "model": {"frame_ms": 1.0, "stages_ms": {}, "fragments": 1, "shaded": 1,
                                          "triangles_drawn": 1, "triangles": 1},
                    "process": {"process_s": 1.0}, "startup": startup, "memory": {}, "peer": {"skipped": "x"}})
     assert any(line.startswith("| its start-up to the first work, median of 1 warm") for line in lines)
+    assert any(line.startswith("| beside it, Python importing NumPy alone") for line in lines)

@@ -137,9 +137,17 @@ cli()
 """
 
 
+# The floor start-up stands on: Python and NumPy alone, to their first line.
+_NUMPY_ALONE = """
+import time, numpy
+print(time.time(), flush=True)
+"""
+
+
 def time_startup(size: int, runs: int = 9):
     """Seconds from the start of a ``gbump render`` process to its first work (median of
-    ``runs``, after one that fills the bytecode cache), and each run's."""
+    ``runs``, after one that fills the bytecode cache), and each run's; beside them, by turns,
+    those of a process that imports NumPy alone."""
 
     def once(command):
         start = time.time()
@@ -148,9 +156,14 @@ def time_startup(size: int, runs: int = 9):
     with tempfile.TemporaryDirectory() as folder:   # the image is never written: the child ends first
         command = [sys.executable, "-c", _TO_FIRST_WORK, "render", "bench-torus", "--size", f"{size}x{size}",
                    "-o", str(Path(folder) / "frame.png")]
+        alone = [sys.executable, "-c", _NUMPY_ALONE]
         once(command)
-        times = [once(command) for _ in range(runs)]
-    return {"startup_s": statistics.median(times), "runs_s": times}
+        times, floor = [], []
+        for _ in range(runs):
+            times.append(once(command))
+            floor.append(once(alone))
+    return {"startup_s": statistics.median(times), "runs_s": times,
+            "numpy_s": statistics.median(floor), "numpy_runs_s": floor}
 
 
 def _warm_environment() -> dict:
@@ -282,6 +295,9 @@ def table(report) -> list[str]:
         u = report["startup"]["runs_s"]
         lines.append(f"| its start-up to the first work, median of {len(u)} warm ({min(u):.3f} to {max(u):.3f} s) | "
                      f"{report['startup']['startup_s']:.3f} s | ≤ {GOALS['startup_s']:g} s |")
+        f = report["startup"]["numpy_runs_s"]
+        lines.append(f"| beside it, Python importing NumPy alone, to its first line ({min(f):.3f} to {max(f):.3f} s) | "
+                     f"{report['startup']['numpy_s']:.3f} s | |")
     c = report.get("cosim")
     if c:
         lines.append(f"| `gbump cosim` process, model's stream cached, head start {c['head_start']}, "
