@@ -68,7 +68,8 @@ def build_palette(cfg: EngineConfig, normal_map, iterations: int = 24, seed: int
     # Two passes and no temporary: NaN fails either comparison, and x² of a component beyond
     # 1e150 would overflow the norm.
     if len(raw) == 0 or not (-_LARGEST < raw.min() and raw.max() < _LARGEST):
-        raise GbumpError("normal map for the palette is empty or holds NaN, infinite or beyond ±1e150 values")
+        raise GbumpError("normal map for the palette is empty or holds NaN, infinite or beyond ±1e150 "
+                         "values")
     points, texel, weights, distinct = _distinct(raw)
     size = cfg.palette_entries
     keep_flat = _holds_flat(points)
@@ -117,7 +118,8 @@ def _distinct(raw):
     with np.errstate(invalid="ignore", divide="ignore"):   # a row of zeros: told just below
         points, packed = unit_keys_compiled(rows, number) or _unit_keys(rows, number)
     if packed is None:   # a unit row's steps lie in ±1e9; NaN's do not
-        raise GbumpError("normal map for the palette holds a normal of zero length (or too short to make unit)")
+        raise GbumpError("normal map for the palette holds a normal of zero length (or too short to "
+                         "make unit)")
     order, starts = _sorted_groups(packed, lambda which: _steps(np.take(points, which, axis=0)))
     del packed
     if counts is None:
@@ -334,10 +336,11 @@ def _packed(steps, bits: int):
 
 def _sorted_groups(packed, steps_of):
     """Rows of integer steps in ``np.unique(steps, axis=0)``'s order, from their packed keys
-    (:func:`_packed`, sorted here in place) and ``steps_of(rows)``, the steps of the rows
-    numbered ``rows``: ``(order, starts)``, the row numbers ordered by x, then y, then z, then
-    number (``np.lexsort((z, y, x))``), and where each group of equal rows starts in ``order``.
-    So np.unique's first rows are ``order[starts]`` and its counts ``np.diff(starts, append=n)``.
+    (:func:`_packed`, which become the order in place) and ``steps_of(rows)``, the steps of
+    the rows numbered ``rows``: ``(order, starts)``, the row numbers ordered by x, then y,
+    then z, then number (``np.lexsort((z, y, x))``), and where each group of equal rows
+    starts in ``order``. So np.unique's first rows are ``order[starts]`` and its counts
+    ``np.diff(starts, append=n)``.
 
     Sorting the packed keys, several times faster than an argsort, orders the
     rows by x and y, except among rows whose keys' high bits tie: only the
