@@ -180,8 +180,8 @@ def test_the_nearest_entry_by_cells_is_the_nearest_by_every_dot_product(seed, pa
 
 @pytest.mark.parametrize("seed", range(3))
 def test_the_compiled_nearest_search_is_the_numpy_search(seed, monkeypatch):
-    # The same best entries wherever either trusts its lead, and the same points left to the full
-    # search. Where an entry trails by less than the margin it is a candidate of both, and the leads
+    # The compiled search's cells are larger than NumPy's: the same best entries wherever either
+    # trusts its lead all the same, and the same points left to the full search. Where an entry trails by less than the margin it is a candidate of both, and the leads
     # differ by rounding only; a farther one may be a candidate of one only (either is exact).
     import gbump.model.spec.palette as palette
     from gbump.model.spec.palette import _SAFE_LEAD, _nearest_by_cells

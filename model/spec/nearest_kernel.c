@@ -1,12 +1,16 @@
 /* The palette's nearest-entry search, compiled: the fast path of _nearest_by_cells in
  * gbump.model.spec.palette (the specification, whose docstring gives the argument).
  *
- * The same cells of nearby points, the same candidates per cell (the entries
- * that can be a point's best there, within a margin), and per point the best
- * candidate and its lead over the next. NumPy makes a dozen passes over the
- * points and gathers each point's candidates into arrays; here each point is
- * read once for its cell, once for the cell's spread and once for its
- * candidates. The dot products may round otherwise than NumPy's (by 1e-16),
+ * The same cells of nearby points (larger ones: the caller's grid holds about
+ * _COMPILED_CELL_POINTS points a cell where NumPy's holds _CELL_POINTS), the
+ * same rule for a cell's candidates (the entries that can be a point's best
+ * there, within a margin), and per point the best candidate and its lead over
+ * the next. Any cells give the same best entries where a lead is trusted and
+ * the same near-ties: an entry within the margin of a point's best is a
+ * candidate of the point's cell, whatever its size. NumPy makes a dozen
+ * passes over the points and gathers each point's candidates into arrays;
+ * here each point is read once for its cell, once for the cell's spread and
+ * once for its candidates. The dot products may round otherwise than NumPy's (by 1e-16),
  * far inside the margins: the caller trusts a best entry only where its lead
  * exceeds _SAFE_LEAD, and weighs the other points with every entry
  * (tests/test_power_table_palette.py holds the palettes equal). The dot

@@ -233,12 +233,22 @@ def _encode(palette_normals, points):
 
 # The cells of the nearest-entry search: a grid of the (x, y) plane per sign of z, with about
 # this many points a cell (fewer cells cost less to set up, smaller ones have fewer candidates).
+# NumPy gathers each point's candidates, so small cells pay; the compiled search weighs a few
+# candidates more for nothing but looks a point's cell up in tables that many cells put beyond
+# the caches (a 4096² map's search: 0.9 s with 16 points a cell, 0.4 s with 256; a noise map's
+# 2.5 and 0.6 s).
 _CELL_POINTS = 16
+_COMPILED_CELL_POINTS = 256
 # Entries that trail a cell's best by more than this (beyond the cell's own spread) are left out
 # of its candidates; any lead found within the candidates larger than _SAFE_LEAD is then a lead
 # over every entry.
 _CELL_MARGIN = 2 * _SAFE_LEAD
 _CELL_CHUNK = 1 << 18
+
+
+def _grid(n: int, per_cell: int) -> int:
+    """Cells a side of each of the search's two grids for ``n`` points, about ``per_cell`` a cell."""
+    return int(np.clip(np.sqrt(n / (2 * per_cell)), 1, 2048))
 
 
 def _nearest_by_cells(centres, points):
@@ -254,14 +264,14 @@ def _nearest_by_cells(centres, points):
     cell's candidates, a few entries where a palette has hundreds, and only
     those are weighed per point.
     """
-    g = int(np.clip(np.sqrt(len(points) / (2 * _CELL_POINTS)), 1, 2048))
     gram = centres @ centres.T
     square = np.diag(gram)
     # |b − c| between every two entries (rounding is far inside the margin).
     apart = np.sqrt(np.maximum(square[:, None] + square[None, :] - 2 * gram, 0.0))
-    compiled = nearest_compiled(centres, points, apart, g, _CELL_MARGIN)
+    compiled = nearest_compiled(centres, points, apart, _grid(len(points), _COMPILED_CELL_POINTS), _CELL_MARGIN)
     if compiled is not None:
         return compiled
+    g = _grid(len(points), _CELL_POINTS)
     ix = np.clip(((points[:, 0] + 1.0) * (g / 2)).astype(np.intp), 0, g - 1)
     iy = np.clip(((points[:, 1] + 1.0) * (g / 2)).astype(np.intp), 0, g - 1)
     cell = (ix * g + iy) * 2 + (points[:, 2] < 0)
