@@ -2,9 +2,10 @@
 
 ``unit_keys_compiled(rows, bits)`` returns exactly what ``_unit_keys(rows,
 bits)`` in ``palette.py`` (the specification) returns, or None where no C
-compiler is at hand or a row has no unit (a row of zeros). NumPy's steps are
-eight passes over a map's rows, each writing an array of its own (1.4 s of a
-4096² map's 16.7 M normals); the kernel makes one and writes two.
+compiler is at hand or a row cannot be made unit (a row of zeros). NumPy's
+steps are eight passes over a map's rows, each writing an array of its own
+(1.4 s of a 4096² map's 16.7 M normals); the kernel makes one and writes two
+arrays.
 """
 
 from __future__ import annotations
