@@ -8,6 +8,10 @@ that renders nothing large never creates a thread.
 from __future__ import annotations
 
 import os
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:   # the pool's type only: the module itself is imported when the pool is made
+    from concurrent.futures import ThreadPoolExecutor
 
 __all__ = ["set_jobs", "jobs", "pool", "close"]
 
@@ -35,7 +39,7 @@ def jobs() -> int:
     return _state["jobs"] or os.cpu_count() or 1
 
 
-def pool() -> concurrent.futures.ThreadPoolExecutor:
+def pool() -> ThreadPoolExecutor:
     """The pool, created on the first call."""
     if _state["pool"] is None:
         # Imported here: concurrent.futures (and the logging it loads) would cost every start-up.

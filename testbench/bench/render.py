@@ -15,7 +15,8 @@ float on the CPU — through moderngl/EGL. In one run, on ``bench-torus``:
 - the whole ``gbump render`` process (median of three, after one that fills
   the asset, bound and bytecode caches), start-up and imports included;
 - its start-up: from the process's start to its first work, the scene's
-  assets (median of nine, warm);
+  assets (median of nine, warm), and by turns with it a process that
+  imports NumPy alone, the floor it stands on;
 - ``gbump cosim`` at the same size as a whole process (median of three):
   fragment-light cycles per second end to end, first with the model's stream cached from an
   earlier run (the repeated co-simulation) and the RTL's share of it;
