@@ -10,11 +10,12 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import field
 from pathlib import Path
 
 from gbump.model.errors import ConfigError
 from gbump.model.files import input_file, write_text
+from gbump.model.values import value
 
 __all__ = ["EngineConfig", "UNITS", "VECTOR_OF", "REMOVED_FIELDS", "require_config", "NORMAL_SOURCES", "PIPELINE_ORDERS",
            "VECTOR_MODES", "POWER_INTERPS", "POWER_ADDRESSINGS"]
@@ -79,7 +80,7 @@ _DEFAULTS = {
 }
 
 
-@dataclass(frozen=True)
+@value
 class EngineConfig:
     """Widths and feature flags of one Gouraud bump-mapping engine.
 

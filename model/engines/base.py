@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -11,6 +10,7 @@ from gbump.model.engines import descriptions
 from gbump.model.spec.fragment import combine_float
 from gbump.model.engines.attributes import FragmentAttributes
 from gbump.model.engines.ops import Ops
+from gbump.model.values import value
 
 __all__ = ["Engine", "OTHER_LIGHTS", "describe", "engine_colors", "slopes"]
 
@@ -19,7 +19,7 @@ __all__ = ["Engine", "OTHER_LIGHTS", "describe", "engine_colors", "slopes"]
 OTHER_LIGHTS = ("pixel", "gouraud")
 
 
-@dataclass(frozen=True)
+@value
 class Engine:
     """One surveyed bump engine (paper, section 3).
 

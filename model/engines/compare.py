@@ -12,18 +12,18 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 
 from gbump.model.metrics import compare_images
 from gbump.model.pipeline.render import RenderResult, build_frame, render_frame
 from gbump.model.engines import ENGINES, FragmentAttributes, render_engine
 from gbump.model.engines.gouraud import NAME as GOURAUD, TITLE as GOURAUD_TITLE, gouraud_ops
 from gbump.model.engines.ops import Ops
+from gbump.model.values import value
 
 __all__ = ["EngineRow", "Comparison", "compare_engines", "format_table", "ops_table", "ops_breakdown"]
 
 
-@dataclass
+@value(frozen=False)
 class EngineRow:
     """One engine's line: its rendering, metrics against ideal and cost."""
 
@@ -44,7 +44,7 @@ class EngineRow:
                 "state": self.state, "seconds": round(self.seconds, 6)}
 
 
-@dataclass
+@value(frozen=False)
 class Comparison:
     scene: str
     size: tuple

@@ -21,7 +21,7 @@ The blend that every engine ends with is counted for all of them: per light
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from gbump.model.values import value
 
 __all__ = ["OpCount", "Ops", "interpolated", "PIXEL_LIGHT_TERMS", "NORMALIZE", "DOT", "CROSS", "LOOKUP", "TEXTURE", "BLEND",
            "VIEW_VECTOR", "HALF_VECTOR", "POWER"]
@@ -29,7 +29,7 @@ __all__ = ["OpCount", "Ops", "interpolated", "PIXEL_LIGHT_TERMS", "NORMALIZE", "
 FIELDS = ("mul", "div", "sqrt", "lookup", "interp")
 
 
-@dataclass(frozen=True)
+@value
 class OpCount:
     """Counts of each kind of operation (see the module's docstring)."""
 
@@ -63,7 +63,7 @@ def _total(terms) -> OpCount:
     return total
 
 
-@dataclass(frozen=True)
+@value
 class Ops:
     """An engine's cost: named terms per fragment (whatever the lights) and per fragment per light."""
 

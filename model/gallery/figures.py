@@ -24,7 +24,7 @@ that the error image *is* the failure.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import field
 from importlib.resources import files
 from typing import Callable
 
@@ -37,6 +37,7 @@ from gbump.model.pipeline.prepare import prepare_scene
 from gbump.model.pipeline.render import RenderResult, build_frame, render_frame
 from gbump.model.skip.frame import light_cycles
 from gbump.model.scene.description import BUILTIN_SCENES, BumpSpec, Scene, load_scene, parse_scene
+from gbump.model.values import value
 
 __all__ = ["Panel", "Figure", "FIGURES", "PanelResult", "render_panel", "select_figures", "claims", "FLAT_MIN_FRAGMENTS",
            "FLAT_REFERENCE_LSB"]
@@ -46,7 +47,7 @@ FLAT_MIN_FRAGMENTS = 8
 FLAT_REFERENCE_LSB = 2.0
 
 
-@dataclass(frozen=True)
+@value
 class Panel:
     """One image of a figure.
 
@@ -74,7 +75,7 @@ class Panel:
     reference_config: dict | None = None
 
 
-@dataclass(frozen=True)
+@value
 class Figure:
     """One of the paper's figures: its number, caption, what to look for, and its panels."""
 
@@ -190,7 +191,7 @@ def select_figures(numbers=None) -> tuple:
     return tuple(known[n] for n in sorted(set(numbers)))
 
 
-@dataclass
+@value(frozen=False)
 class PanelResult:
     """A rendered panel: the engine's image (codes), the reference (float), the error image and the numbers."""
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gbump.model.holder import holder
+from gbump.model.values import holder
 from gbump.model.scene.camera import View
 from gbump.model.config import EngineConfig
 from gbump.model.scene.lighting import opengl_lighting

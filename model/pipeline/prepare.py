@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from gbump.model import cache
-from gbump.model.holder import holder
+from gbump.model.values import holder
 from gbump.model.pipeline import geometry
 from gbump.model.scene import bumpmap, heightfield
 from gbump.model.scene.bumpmap import BumpMap, Map2D, make_bump_map, make_texture

@@ -24,7 +24,7 @@ import dataclasses
 
 import numpy as np
 
-from gbump.model.holder import holder
+from gbump.model.values import holder
 from gbump.model.pipeline.clipping import clip_triangles
 from gbump.model.config import EngineConfig
 

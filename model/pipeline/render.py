@@ -22,7 +22,7 @@ from dataclasses import field
 
 import numpy as np
 
-from gbump.model.holder import holder
+from gbump.model.values import holder
 from gbump.model.metrics import coverage_mask
 from gbump.model.scene.camera import View, make_view
 from gbump.model.pipeline import workers

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gbump.model.holder import holder
+from gbump.model.values import holder
 from gbump.model.errors import SceneError
 from gbump.model.scene.heightfield import cylinder_normals, height_field, normals_from_heights
 from gbump.model.image_io import read_image

@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from gbump.model.holder import holder
+from gbump.model.values import holder
 from gbump.model.scene.description import Camera
 
 __all__ = ["View", "make_view"]

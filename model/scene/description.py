@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import field
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +20,7 @@ from gbump.model.errors import SceneError
 from gbump.model.scene.heightfield import PATTERNS
 from gbump.model.limits import MAX_MAP_SIDE, check_map, check_mesh
 from gbump.model.scene.toml_reader import Table, too_short
+from gbump.model.values import value
 
 __all__ = [
     "Camera", "DistantLight", "PointLight", "SpotLight", "Material", "BumpSpec", "MeshSpec",
@@ -32,7 +33,7 @@ MESH_KINDS = ("sphere", "torus", "cylinder", "rectangle", "teapot", "obj")
 UNIT_SETTINGS = ("on", "off", "facing")
 
 
-@dataclass(frozen=True)
+@value
 class Camera:
     """A look-at camera; ``fov`` is the vertical field of view (perspective), ``height``
     the height of the view volume (orthographic)."""
@@ -47,7 +48,7 @@ class Camera:
     far: float = 100.0
 
 
-@dataclass(frozen=True)
+@value
 class DistantLight:
     """A light at infinity; ``direction`` points towards the light.
 
@@ -62,7 +63,7 @@ class DistantLight:
     k: float = 1.0
 
 
-@dataclass(frozen=True)
+@value
 class PointLight:
     """A positional light of the Gouraud colour, OpenGL attenuation ``1/(c + l·d + q·d²)``."""
 
@@ -72,7 +73,7 @@ class PointLight:
     attenuation: tuple = (1.0, 0.0, 0.0)
 
 
-@dataclass(frozen=True)
+@value
 class SpotLight(PointLight):
     """A point light with an OpenGL cone: cut-off angle (degrees) and exponent."""
 
@@ -81,7 +82,7 @@ class SpotLight(PointLight):
     exponent: float = 0.0
 
 
-@dataclass(frozen=True)
+@value
 class Material:
     """An object's surface: OpenGL's colours and shininess, its colour texture, and where each
     blending unit adds to it (``UNIT_SETTINGS``)."""
@@ -108,7 +109,7 @@ class Material:
         return self.diffuse if self.ambient is None else self.ambient
 
 
-@dataclass(frozen=True)
+@value
 class BumpSpec:
     """An object's bump map: a height pattern (or an image file) of ``size`` texels with its
     ``params``, tiled ``repeat`` times over the texture coordinates and read with ``filter``."""
@@ -121,7 +122,7 @@ class BumpSpec:
     params: dict = field(default_factory=dict)
 
 
-@dataclass(frozen=True)
+@value
 class MeshSpec:
     """An object's mesh: a built-in kind (``MESH_KINDS``) with its ``params``, or an OBJ ``file``."""
 
@@ -130,7 +131,7 @@ class MeshSpec:
     file: str | None = None
 
 
-@dataclass(frozen=True)
+@value
 class SceneObject:
     """One object of a scene: its mesh, material and bump map, placed in the world by ``transform``."""
 
@@ -142,7 +143,7 @@ class SceneObject:
     key: str = "object[0]"            # where it was defined, for messages
 
 
-@dataclass(frozen=True)
+@value
 class Scene:
     """A scene: its camera, lights and objects, the global ambient light and the background colour."""
 

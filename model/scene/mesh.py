@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gbump.model.holder import holder
+from gbump.model.values import holder
 from gbump.model.errors import SceneError
 from gbump.model.scene.teapot import teapot_control_points
 

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gbump.model.holder import holder
+from gbump.model.values import holder
 from gbump.model.cache import digest
 from gbump.model.spec.bound_cache import stage_bounds
 from gbump.model.spec.fast_stage import fast_path_work, fragments_per_triangle

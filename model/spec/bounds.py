@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from typing import NamedTuple
 
 import numpy as np
@@ -24,12 +24,13 @@ from gbump.model.config import EngineConfig
 from gbump.model.spec.fixedpoint import signed_scale
 from gbump.model.spec.power_table import check_shininess
 from gbump.model.spec.record_fields import interpolates
+from gbump.model.values import value
 
 __all__ = ["StageBounds", "SpecularProfile", "fragment_error_bound", "power_modulus", "specular_profile",
            "dda_error_bound"]
 
 
-@dataclass(frozen=True)
+@value
 class StageBounds:
     """What :func:`fragment_error_bound` gives: the largest error of each quantity of the fragment
     stage against its float counterpart, up to the output colour."""

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gbump.model.holder import holder
+from gbump.model.values import holder
 from gbump.model.config import UNITS, VECTOR_OF, EngineConfig
 from gbump.model.spec.fixedpoint import mul_unorm, round_shift
 from gbump.model.spec.records import FloatFragmentStream, FragmentStream, check_stream

@@ -9,8 +9,6 @@ memory; the angular error it adds is reported, not hidden.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from gbump.model.config import EngineConfig
@@ -21,6 +19,7 @@ from gbump.model.spec.compiled_groups import group_round_compiled
 from gbump.model.spec.compiled_keys import unit_keys_compiled
 from gbump.model.spec.compiled_nearest import nearest_compiled
 from gbump.model.spec.fixedpoint import signed_code
+from gbump.model.values import value
 
 __all__ = ["Palette", "build_palette", "encode_normals"]
 
@@ -28,7 +27,7 @@ _UNPERTURBED = np.array([0.0, 0.0, 1.0])
 _LARGEST = 1e150
 
 
-@dataclass
+@value(frozen=False)
 class Palette:
     """A bump palette and the index map of the normal map it was built from.
 

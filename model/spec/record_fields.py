@@ -38,10 +38,10 @@ The records (``RECORDS``):
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
 from typing import Callable
 
 from gbump.model.config import VECTOR_OF, EngineConfig
+from gbump.model.values import value
 
 __all__ = [
     "Field", "Slots", "Record", "Leaf", "RECORDS",
@@ -68,7 +68,7 @@ def interpolates(cfg: EngineConfig) -> bool:
     return bool(interpolated_vectors(cfg))
 
 
-@dataclass(frozen=True)
+@value
 class Field:
     """One field of a record.
 
@@ -101,7 +101,7 @@ class Field:
         return self.bits is not None
 
 
-@dataclass(frozen=True)
+@value
 class Slots:
     """Fields repeated for each of the ``n_lights`` light slots, slot by slot."""
 
@@ -109,7 +109,7 @@ class Slots:
     fields: tuple
 
 
-@dataclass(frozen=True)
+@value
 class Record:
     """A record: ``items`` (fields and slot groups), LSB first.
 
@@ -255,7 +255,7 @@ def present(kind: str, cfg: EngineConfig, form: str = "rtl") -> list:
     return items
 
 
-@dataclass(frozen=True)
+@value
 class Leaf:
     """One scalar of a payload: bit ``offset`` from the LSB, ``width``, signedness.
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gbump.model.holder import holder
+from gbump.model.values import holder
 from gbump.model.config import EngineConfig
 from gbump.model.errors import GbumpError
 from gbump.model.spec.record_fields import field_axes, fields_of, interpolates
