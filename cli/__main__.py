@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import atexit
+import gc
 import importlib
 import os
 import sys
@@ -66,6 +67,13 @@ def _run(args) -> tuple[int, str | None]:
     """The verb's exit code and the one line to print on failure."""
     from gbump.common import progress_display
 
+    if not gc.isenabled():
+        # The command's start-up (cli) ran without the cyclic collector: its imports make some
+        # hundred thousand objects that live as long as the process and are no garbage, and the
+        # collector would have gone through them some fifty times. Frozen, they are left out
+        # of every later collection; the verb's work is collected as usual.
+        gc.freeze()
+        gc.enable()
     try:
         with showing(progress_display(args)):
             code = args.run(args)
@@ -89,6 +97,7 @@ def _run(args) -> tuple[int, str | None]:
 
 def cli() -> NoReturn:
     """The ``gbump`` command: :func:`main` on the process's arguments, then the process ends."""
+    gc.disable()   # until the verb runs (_run)
     keep_freed_memory()
     if sys.argv[1:2] == ["cosim"]:
         # The simulator keeps a core of its own beside the model. NumPy's BLAS, not loaded yet,

@@ -124,14 +124,27 @@ def time_process(size: int, runs: int = 3):
 
 
 # The child of :func:`time_startup`: ``gbump`` as its command runs it, ended at the render's first
-# work (``prepare_scene``, the scene's assets) with the time printed.
+# work (``prepare_scene``, the scene's assets) with the time printed. The module is patched as the
+# command itself imports it, so that the child loads nothing ahead of the command, in the
+# command's order and with its collector setting (cli/__main__.py).
 _TO_FIRST_WORK = """
 import os, sys, time
-import gbump.model.pipeline.prepare as prepare
 def first_work(*args, **kwargs):
     print(time.time(), flush=True)
     os._exit(0)
-prepare.prepare_scene = first_work
+class Probe:
+    def find_spec(self, name, path=None, target=None):
+        if name != "gbump.model.pipeline.prepare":
+            return None
+        sys.meta_path.remove(self)
+        spec = next(s for s in (f.find_spec(name, path, target) for f in sys.meta_path) if s is not None)
+        load = spec.loader.exec_module
+        def patched(module):
+            load(module)
+            module.prepare_scene = first_work
+        spec.loader.exec_module = patched
+        return spec
+sys.meta_path.insert(0, Probe())
 sys.argv = ["gbump", *sys.argv[1:]]
 from gbump.__main__ import cli
 cli()
