@@ -2,17 +2,20 @@
 
 Everything lives under one root, ``$GBUMP_CACHE`` or ``~/.cache/gbump``, one
 folder per kind (``assets``, ``streams``, ``verilator``, ``gates``). An entry
-is an uncompressed ``.npz`` named by its key, written atomically; a read
-touches it, and a write that takes a kind past its limit removes the least
-recently used entries. A damaged or unreadable entry counts as missing: the
-cache can only save work, never change a result.
+is one file named by its key, written atomically: NumPy's ``.npy`` records
+(``numpy.lib.format``) one after the other, the entry's names first as one
+array of strings, then each array in that order. Read from a file, a record
+is one ``fromfile``; an ``.npz``'s members go through the zip reader and are
+copied, which took two to five times as long (docs/benchmarks.md). A read
+touches the entry, and a write that takes a kind past its limit removes the
+least recently used files of its folder. A damaged or unreadable entry
+counts as missing: the cache can only save work, never change a result.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
-import zipfile
 from pathlib import Path
 
 from gbump.model.errors import GbumpError
@@ -55,7 +58,7 @@ class DiskCache:
     :meth:`path` itself and calls :meth:`prune`.
     """
 
-    def __init__(self, kind: str, limit_bytes: int, suffix: str = ".npz"):
+    def __init__(self, kind: str, limit_bytes: int, suffix: str = ".arrays"):
         self.kind, self.limit, self.suffix = kind, limit_bytes, suffix
 
     @property
@@ -67,33 +70,55 @@ class DiskCache:
 
     def load(self, key: str, names=None) -> dict | None:
         """The entry's arrays (only ``names``, when given: each must be there), or None."""
-        import numpy as np
+        from numpy.lib import format as npy   # here: the command's head start reads the cache before NumPy loads
 
         path = self.path(key)
         try:
-            with np.load(path, allow_pickle=False) as data:
-                arrays = {name: data[name] for name in (data.files if names is None else names)}
+            with open(path, "rb") as f:
+                stored = [str(name) for name in npy.read_array(f, allow_pickle=False)]
+                wanted = set(stored if names is None else names)
+                if not wanted <= set(stored):
+                    return None
+                arrays = {}
+                for name in stored:
+                    if len(arrays) == len(wanted):
+                        break   # the rest is not asked for
+                    if name in wanted:
+                        arrays[name] = npy.read_array(f, allow_pickle=False)
+                    else:
+                        _skip_record(f, npy)
+                if names is None and f.read(1):
+                    return None   # more than the entry's records: not a file this cache wrote
             os.utime(path)
-        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile):
+        except (OSError, ValueError, EOFError):
             return None
         return arrays
 
     def store(self, key: str, arrays: dict) -> None:
         """Write the entry; a cache that cannot be written is left alone (the work is only redone)."""
         import numpy as np
+        from numpy.lib import format as npy
 
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
-            with atomic_path(self.path(key)) as tmp:
-                np.savez(tmp, **arrays)
+            with atomic_path(self.path(key)) as tmp, open(tmp, "wb") as f:
+                npy.write_array(f, np.array(list(arrays), dtype=str), allow_pickle=False)
+                for array in arrays.values():
+                    npy.write_array(f, np.asanyarray(array), allow_pickle=False)
             self.prune()
         except (OSError, GbumpError):   # a full or read-only disk must not fail a render
             return
 
     def prune(self) -> None:
-        """Remove the least recently used entries until the kind is within its limit."""
+        """Remove the least recently used files until the kind's folder is within its limit.
+
+        Every file of the folder counts, entries of an earlier format among them, but for the
+        hidden temporaries that writers (:func:`~gbump.model.files.atomic_path`) rename into place.
+        """
         entries = []
-        for path in self.folder.glob(f"*{self.suffix}"):
+        for path in self.folder.iterdir():
+            if path.name.startswith("."):
+                continue
             try:
                 stat = path.stat()
             except OSError:
@@ -105,3 +130,18 @@ class DiskCache:
                 break
             path.unlink(missing_ok=True)
             total -= size
+
+
+def _skip_record(f, npy) -> None:
+    """Seek past one ``.npy`` record without reading its data.
+
+    ``write_array`` writes the 1.0 format unless a header is too long for it, and a header that
+    long is one ``read_array`` refuses to read (``max_header_size``): so is it refused here.
+    """
+    if npy.read_magic(f) != (1, 0):
+        raise ValueError("a record this cache cannot read")
+    shape, _, dtype = npy.read_array_header_1_0(f)
+    count = 1
+    for side in shape:
+        count *= side
+    f.seek(count * dtype.itemsize, os.SEEK_CUR)

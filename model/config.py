@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import tomllib
 from dataclasses import field
 from pathlib import Path
 
 from gbump.model.errors import ConfigError
 from gbump.model.files import input_file, write_text
+from gbump.model.toml_cache import parse_toml
 from gbump.model.values import value
 
 __all__ = ["EngineConfig", "UNITS", "VECTOR_OF", "REMOVED_FIELDS", "require_config", "NORMAL_SOURCES", "PIPELINE_ORDERS",
@@ -248,10 +248,7 @@ class EngineConfig:
 
     @classmethod
     def from_toml(cls, text: str, source: str = "<string>") -> "EngineConfig":
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as e:
-            raise ConfigError(f"{source}: not valid TOML: {e}") from None
+        data = parse_toml(text, source, ConfigError)
         if isinstance(data.get("engine"), dict):
             extra = [key for key in data if key != "engine"]
             if extra:

@@ -17,7 +17,7 @@ def test_entries_round_trip_and_the_oldest_go(tmp_path, monkeypatch):
     for key in "bcd":
         store.store(key, {"x": a})   # each about 1 kB: the cache keeps the most recent ones
     assert store.load("a") is None and store.load("d") is not None
-    (tmp_path / "test" / "d.npz").write_bytes(b"not a zip")
+    (tmp_path / "test" / "d.arrays").write_bytes(b"not an entry")
     assert store.load("d") is None   # a damaged entry is only missing
     assert digest(a) != digest(a.astype(np.int32)) and digest(a, "k") == digest(a.copy(), "k")
 
@@ -64,5 +64,65 @@ def test_second_bound_comes_from_disk_equal_to_the_derivation(tmp_path, monkeypa
     monkeypatch.setattr(bound_cache, "fragment_error_bound", refuse)
     again = bound_cache.stage_bounds(cfg, 8.0, 2)
     assert again == fresh and isinstance(again.lights, int)
-    assert list((tmp_path / "bounds").glob("*.npz"))
+    assert list((tmp_path / "bounds").glob("*.arrays"))
     bound_cache._cached.cache_clear()
+
+
+def _arrays():
+    return {
+        "ints": np.arange(12, dtype=np.uint16).reshape(3, 4),
+        "fortran": np.asfortranarray(np.arange(6.0).reshape(2, 3)),
+        "strided": np.arange(20, dtype=np.int32)[::3],
+        "scalar": np.array(2.5, dtype=np.float32),
+        "empty": np.zeros((0, 3)),
+        "flags": np.array([True, False]),
+        "names": np.array(["a", "bcd"]),
+        "records": np.zeros(2, dtype=[("x", "<i2"), ("y", "<f8", (3,))]),
+        "last": np.array([-1, 7], dtype=np.int64),
+    }
+
+
+def test_every_kind_of_array_round_trips_whole_or_by_name(tmp_path, monkeypatch):
+    monkeypatch.setenv("GBUMP_CACHE", str(tmp_path))
+    store = DiskCache("test", limit_bytes=1 << 20)
+    arrays = _arrays()
+    store.store("k", arrays)
+    for names in (None, ["last"], ["ints", "scalar"], ["records", "flags"], []):
+        loaded = store.load("k", names)
+        assert set(loaded) == set(arrays if names is None else names)
+        for name, array in loaded.items():
+            expected = arrays[name]
+            assert array.dtype == expected.dtype and array.shape == expected.shape
+            assert np.array_equal(array, expected)
+    assert store.load("k", ["absent"]) is None
+
+
+def test_a_cut_or_lengthened_entry_is_only_missing(tmp_path, monkeypatch):
+    monkeypatch.setenv("GBUMP_CACHE", str(tmp_path))
+    store = DiskCache("test", limit_bytes=1 << 20)
+    store.store("k", _arrays())
+    path = store.path("k")
+    whole = path.read_bytes()
+    for end in range(0, len(whole), 7):
+        path.write_bytes(whole[:end])
+        assert store.load("k") is None
+    path.write_bytes(whole + b"\0")
+    assert store.load("k") is None
+    path.write_bytes(whole)
+    assert store.load("k") is not None
+
+
+def test_pruning_counts_old_entries_and_leaves_writers_temporaries(tmp_path, monkeypatch):
+    import os
+
+    monkeypatch.setenv("GBUMP_CACHE", str(tmp_path))
+    store = DiskCache("test", limit_bytes=3000)
+    folder = tmp_path / "test"
+    folder.mkdir()
+    old = folder / "old.npz"
+    old.write_bytes(b"x" * 2000)
+    os.utime(old, (1, 1))   # the least recently used
+    writing = folder / ".k.arrays.tmp1.arrays"
+    writing.write_bytes(b"x" * 2000)
+    store.store("k", {"x": np.arange(100, dtype=np.int64)})
+    assert not old.exists() and writing.exists() and store.load("k") is not None

@@ -18,9 +18,11 @@ from __future__ import annotations
 
 import importlib
 import time
-import tomllib
 from functools import cache
 from pathlib import Path
+
+from gbump.model.errors import GbumpError
+from gbump.model.toml_cache import parse_toml
 
 __all__ = ["ENGINES", "ENGINE_NAMES", "GOURAUD", "Engine", "FragmentAttributes", "render_engine", "descriptions"]
 
@@ -28,7 +30,8 @@ __all__ = ["ENGINES", "ENGINE_NAMES", "GOURAUD", "Engine", "FragmentAttributes",
 @cache
 def descriptions() -> dict:
     """``engines.toml``: each surveyed engine's description by name, in the survey's order."""
-    return tomllib.loads(Path(__file__).with_name("engines.toml").read_text())   # as builtin.py's scenes
+    path = Path(__file__).with_name("engines.toml")   # as builtin.py's scenes
+    return parse_toml(path.read_text(), str(path), GbumpError)
 
 
 # The surveyed engines in engines.toml's order; each is the module of its name, '-' written '_'.

@@ -8,7 +8,6 @@ file raises :class:`SceneError` naming the file and the key.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import field
 from pathlib import Path
 
@@ -20,6 +19,7 @@ from gbump.model.errors import SceneError
 from gbump.model.scene.heightfield import PATTERNS
 from gbump.model.limits import MAX_MAP_SIDE, check_map, check_mesh
 from gbump.model.scene.toml_reader import Table, too_short
+from gbump.model.toml_cache import parse_toml
 from gbump.model.values import value
 
 __all__ = [
@@ -185,11 +185,7 @@ def load_scene(name_or_path) -> Scene:
 
 
 def parse_scene(text: str, source: str = "<string>", base_dir: Path = Path("."), name: str = "scene") -> Scene:
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise SceneError(f"{source}: not valid TOML: {e}") from None
-    root = Table(data, source)
+    root = Table(parse_toml(text, source, SceneError), source)
     top = root.table("scene", {})
     scene_name = top.string("name", name)
     ambient = top.color("ambient", (0.2, 0.2, 0.2))

@@ -19,12 +19,12 @@ table and a plot.
 from __future__ import annotations
 
 import itertools
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 from gbump.model.config import EngineConfig
 from gbump.model.errors import ConfigError
+from gbump.model.toml_cache import parse_toml
 
 from gbump.testbench.executor import Executor
 from gbump.testbench.gates.estimate import gate_report
@@ -108,10 +108,7 @@ def load_sweep(spec: str) -> SweepSpec:
 
 def parse_sweep(text: str, source: str = "<string>", default_name: str = "sweep") -> SweepSpec:
     """A :class:`SweepSpec` from TOML text; errors name ``source`` and the key."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{source}: not valid TOML: {e}") from None
+    data = parse_toml(text, source, ConfigError)
     unknown = set(data) - {"name", "mode", "base", "values"}
     if unknown:
         raise ConfigError(f"{source}: unknown key '{sorted(unknown)[0]}' (known keys: name, mode, base, values)")
