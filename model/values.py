@@ -155,7 +155,8 @@ def _init(cls, fields, frozen: bool):
         """The arguments in field order, defaults filled in, or Python's TypeError for a compiled
         ``__init__(self, <the fields>)`` given these (in the order Python checks)."""
         values = [_UNSET] * count
-        values[:len(args)] = args[:count]
+        given = min(len(args), count)
+        values[:given] = args[:given]
         for name, arg in kwargs.items():
             i = position.get(name)
             if i is None:
