@@ -54,8 +54,8 @@ def digest(*parts) -> str:
 class DiskCache:
     """One kind's entries: ``load(key)`` gives a dict of arrays or None, ``store(key, arrays)``.
 
-    A kind whose entries are files of its own making (``suffix``) writes them at
-    :meth:`path` itself and calls :meth:`prune`.
+    A kind whose entries are files of its own making (``suffix``) writes them with
+    :meth:`write` and reads them with :meth:`read` (or from :meth:`path`).
     """
 
     def __init__(self, kind: str, limit_bytes: int, suffix: str = ".arrays"):
@@ -94,19 +94,36 @@ class DiskCache:
             return None
         return arrays
 
+    def read(self, key: str) -> bytes | None:
+        """The bytes of an entry of the kind's own making, touched as used, or None."""
+        path = self.path(key)
+        try:
+            data = path.read_bytes()
+            os.utime(path)
+        except OSError:
+            return None
+        return data
+
     def store(self, key: str, arrays: dict) -> None:
-        """Write the entry; a cache that cannot be written is left alone (the work is only redone)."""
+        """Write the entry's arrays (:meth:`write`)."""
         import numpy as np
         from numpy.lib import format as npy
 
+        def fill(f):
+            npy.write_array(f, np.array(list(arrays), dtype=str), allow_pickle=False)
+            for array in arrays.values():
+                npy.write_array(f, np.asanyarray(array), allow_pickle=False)
+
+        self.write(key, fill)
+
+    def write(self, key: str, fill) -> None:
+        """Write the entry with ``fill(file)``, atomically, and prune the kind; a cache that cannot
+        be written is left alone (the work is only redone)."""
         try:
-            self.folder.mkdir(parents=True, exist_ok=True)
-            with atomic_path(self.path(key)) as tmp, open(tmp, "wb") as f:
-                npy.write_array(f, np.array(list(arrays), dtype=str), allow_pickle=False)
-                for array in arrays.values():
-                    npy.write_array(f, np.asanyarray(array), allow_pickle=False)
+            with atomic_path(self.path(key)) as tmp, open(tmp, "wb") as f:   # (its folder made if missing)
+                fill(f)
             self.prune()
-        except (OSError, GbumpError):   # a full or read-only disk must not fail a render
+        except (OSError, GbumpError):   # a full or read-only disk must not fail a command
             return
 
     def prune(self) -> None:

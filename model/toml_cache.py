@@ -26,36 +26,23 @@ _PARSED = cache.DiskCache("toml", 4 << 20, suffix=".marshal")
 def parse_toml(text: str, source: str, error: type[Exception]) -> dict:
     """``tomllib.loads(text)``; text that is not TOML raises ``error("<source>: not valid TOML: …")``."""
     key = cache.digest(text)
-    path = _PARSED.path(key)
-    try:
-        held, data = marshal.loads(path.read_bytes())
-        if held == text and isinstance(data, dict):
-            return data
-    except (OSError, EOFError, ValueError, TypeError):
-        pass   # no entry, or not one this module wrote: parse
+    entry = _PARSED.read(key)
+    if entry is not None:
+        try:
+            held, data = marshal.loads(entry)
+            if held == text and isinstance(data, dict):
+                return data
+        except (EOFError, ValueError, TypeError):
+            pass   # not an entry this module wrote: parse
     import tomllib   # here: a warm command loads neither the parser nor its modules
 
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise error(f"{source}: not valid TOML: {e}") from None
-    _store(path, text, data)
-    return data
-
-
-def _store(path, text: str, data: dict) -> None:
-    """Keep ``data`` for ``text``; a cache that cannot be written, or data with dates, is left out."""
-    from gbump.model.errors import GbumpError
-    from gbump.model.files import atomic_path
-
     try:
         entry = marshal.dumps((text, data))
     except ValueError:
-        return   # dates and times: the parse is made each time
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with atomic_path(path) as tmp:
-            tmp.write_bytes(entry)
-        _PARSED.prune()
-    except (OSError, GbumpError):
-        return
+        return data   # dates and times, which marshal cannot hold: parsed each time
+    _PARSED.write(key, lambda f: f.write(entry))
+    return data

@@ -136,7 +136,7 @@ def test_a_damaged_file_starts_nothing(fresh, damage):
 def test_a_run_larger_than_the_cache_is_not_kept(fresh, monkeypatch):
     engine, stream = fresh
     monkeypatch.setattr(head_start._RUNS, "limit", 1 << 12)
-    monkeypatch.setattr(head_start, "atomic_path", lambda path: pytest.fail(f"{path} written"))
+    monkeypatch.setattr(head_start._RUNS, "write", lambda key, fill: pytest.fail(f"{key} written"))
     head_start.start(WORDS)
     assert engine.run(stream, stalls=STALLS).head_start == "none"
     assert not head_start._RUNS.path(head_start._key(WORDS)).exists()

@@ -87,3 +87,14 @@ def test_text_that_is_not_toml_is_refused_by_name_and_not_kept(cache_root):
     with pytest.raises(SceneError, match=r"^s\.toml: not valid TOML: .*line 1"):
         parse_toml("[camera\n", "s.toml", SceneError)
     assert not (cache_root / "toml").exists() or not list((cache_root / "toml").iterdir())
+
+
+def test_a_kept_parse_is_touched_as_used(cache_root):
+    """The entries are pruned least recently used first: reading one is using it."""
+    import os
+
+    parse_toml("a = 1\n", "f.toml", SceneError)
+    path = next((cache_root / "toml").glob("*.marshal"))
+    os.utime(path, (1, 1))
+    parse_toml("a = 1\n", "f.toml", SceneError)
+    assert path.stat().st_mtime > 1

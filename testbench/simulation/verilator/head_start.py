@@ -30,9 +30,6 @@ import sys
 from pathlib import Path
 
 from gbump.model import cache
-from gbump.model.errors import GbumpError
-from gbump.model.files import atomic_path
-
 from gbump.testbench.simulation.verilator import harness_run
 
 __all__ = ["start", "claim", "refuse", "remember", "discard"]
@@ -170,18 +167,19 @@ def remember(library: Path, layout: list, scalars: dict, arrays: dict) -> None:
     if end > _RUNS.limit:
         return   # a run larger than the whole cache would only be written to be pruned
     try:
-        header = json.dumps({"library": str(library), "library_stat": _stat(Path(library)), "layout": layout,
-                             "scalars": scalars, "arrays": places}).encode()
-        if 16 + len(header) > _DATA:
-            return
-        _RUNS.folder.mkdir(parents=True, exist_ok=True)
-        with atomic_path(_RUNS.path(_key(_words))) as tmp:
-            with open(tmp, "wb") as f:
-                f.write(MAGIC + len(header).to_bytes(8, "little") + header)
-                for name in harness_run.ARRAYS:
-                    f.seek(places[name][0])
-                    f.write(memoryview(arrays[name]).cast("B"))
-                f.truncate(end)
-        _RUNS.prune()
-    except (OSError, GbumpError):
-        return   # a full or read-only disk only costs the next run its head start
+        library_stat = _stat(Path(library))
+    except OSError:
+        return   # the library is gone: there is nothing to start a next run from
+    header = json.dumps({"library": str(library), "library_stat": library_stat, "layout": layout,
+                         "scalars": scalars, "arrays": places}).encode()
+    if 16 + len(header) > _DATA:
+        return
+
+    def fill(f):
+        f.write(MAGIC + len(header).to_bytes(8, "little") + header)
+        for name in harness_run.ARRAYS:
+            f.seek(places[name][0])
+            f.write(memoryview(arrays[name]).cast("B"))
+        f.truncate(end)
+
+    _RUNS.write(_key(_words), fill)   # a full or read-only disk only costs the next run its head start
