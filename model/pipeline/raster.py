@@ -29,7 +29,8 @@ from gbump.model.pipeline.clipping import clip_triangles
 from gbump.model.config import EngineConfig
 
 __all__ = ["Setup", "Spans", "Fragments", "setup_triangles", "join_setups", "depth_buffer", "raster_batches",
-           "rasterize", "row_bands", "coverage", "span_bounds", "depth_slopes", "window_coords"]
+           "rasterize", "row_bands", "coverage", "span_bounds", "depth_slopes", "window_coords", "corner_min",
+           "corner_max"]
 
 _BATCH_AREA = 1 << 21  # candidate pixels per rasterization pass
 
@@ -168,11 +169,22 @@ def _edges(source, weights, clipped, x, y, z, w, area, size, half):
         c[:, k] = dx * y[:, i] - dy * x[:, i]
         top_left = (dy > 0) | ((dy == 0) & (dx < 0))
         bias[:, k] = np.where(top_left, 0, 1)
-    px0 = np.maximum(_ceil_div(x.min(1) - half, 2 * half), 0)
-    px1 = np.minimum((x.max(1) - half) // (2 * half), width - 1)
-    py0 = np.maximum(_ceil_div(y.min(1) - half, 2 * half), 0)
-    py1 = np.minimum((y.max(1) - half) // (2 * half), height - 1)
+    px0 = np.maximum(_ceil_div(corner_min(x) - half, 2 * half), 0)
+    px1 = np.minimum((corner_max(x) - half) // (2 * half), width - 1)
+    py0 = np.maximum(_ceil_div(corner_min(y) - half, 2 * half), 0)
+    py1 = np.minimum((corner_max(y) - half) // (2 * half), height - 1)
     return Setup(source, weights, clipped, x, y, z, w, a, b, c, bias, area, px0, px1, py0, py1, half)
+
+
+def corner_min(values):
+    """The least of each row's three ``values`` (S, 3): column by column, as NumPy's ``min(axis=1)``
+    over an axis of three takes ten times as long."""
+    return np.minimum(np.minimum(values[:, 0], values[:, 1]), values[:, 2])
+
+
+def corner_max(values):
+    """The greatest of each row's three ``values`` (S, 3), as :func:`corner_min`."""
+    return np.maximum(np.maximum(values[:, 0], values[:, 1]), values[:, 2])
 
 
 def _ceil_div(n, d):

@@ -3,19 +3,121 @@
 NumPy releases the GIL inside its array loops, so parts of a frame shaded on
 threads overlap on several cores. Nothing is started at import: a process
 that renders nothing large never creates a thread.
+
+The pool is a few lines of :mod:`threading` rather than
+``concurrent.futures.ThreadPoolExecutor``, which loads :mod:`logging` with it:
+a tenth of the rest of a one-frame process's start-up, for the handful of
+calls a frame makes (``submit``, a job's ``result`` and ``cancel``, ``map``).
 """
 
 from __future__ import annotations
 
+import atexit
 import os
-from typing import TYPE_CHECKING
+import threading
+from collections import deque
 
-if TYPE_CHECKING:   # the pool's type only: the module itself is imported when the pool is made
-    from concurrent.futures import ThreadPoolExecutor
-
-__all__ = ["set_jobs", "jobs", "pool", "close"]
+__all__ = ["set_jobs", "jobs", "pool", "close", "Pool", "Job", "Cancelled"]
 
 _state = {"jobs": None, "pool": None}
+
+
+class Cancelled(Exception):
+    """The result of a job cancelled before a thread took it."""
+
+
+class Job:
+    """One call handed to the pool: :meth:`result` waits for its value, or raises what it raised."""
+
+    __slots__ = ("_call", "_done", "_value", "_error", "_started")
+
+    def __init__(self, call):
+        self._call = call
+        self._done = threading.Event()
+        self._value = self._error = None
+        self._started = False
+
+    def result(self):
+        self._done.wait()
+        if self._error is not None:
+            raise self._error
+        return self._value
+
+    def cancel(self) -> bool:
+        """Drop the job if no thread has taken it yet (its result then raises :class:`Cancelled`)."""
+        with _lock:
+            if self._started or self._done.is_set():
+                return False
+            self._call, self._error = None, Cancelled()
+        self._done.set()
+        return True
+
+    def _run(self):
+        try:
+            self._value = self._call()
+        except BaseException as e:   # handed to the caller of result(), as the pool's thread has no one to tell
+            self._error = e
+        self._call = None
+        self._done.set()
+
+
+# Taking a job from the queue and cancelling it exclude each other; one lock serves every pool.
+_lock = threading.Lock()
+
+
+class Pool:
+    """``count`` threads that run the jobs given to :meth:`submit` in order of submission."""
+
+    def __init__(self, count: int, name: str = "gbump"):
+        self._queue: deque[Job] = deque()
+        self._ready = threading.Condition(_lock)
+        self._closing = False
+        self._threads = [threading.Thread(target=self._work, name=f"{name}_{k}", daemon=True) for k in range(count)]
+        for thread in self._threads:
+            thread.start()
+
+    def submit(self, fn, *args, **kwargs) -> Job:
+        job = Job(lambda: fn(*args, **kwargs))
+        with self._ready:
+            if self._closing:
+                raise RuntimeError("the pool is shut down")
+            self._queue.append(job)
+            self._ready.notify()
+        return job
+
+    def map(self, fn, *iterables) -> list:
+        """``[fn(*args) for args in zip(*iterables)]``, the calls run on the pool; on the first
+        error the calls not yet started are dropped and the error is raised."""
+        jobs = [self.submit(fn, *args) for args in zip(*iterables)]
+        try:
+            return [job.result() for job in jobs]
+        finally:
+            for job in jobs:
+                job.cancel()
+
+    def shutdown(self, wait: bool = True) -> None:
+        """Let the threads end once the jobs submitted are done (``wait``: until they have)."""
+        with self._ready:
+            self._closing = True
+            self._ready.notify_all()
+        if wait:
+            for thread in self._threads:
+                if thread is not threading.current_thread():
+                    thread.join()
+
+    def _work(self):
+        while True:
+            with self._ready:
+                while not self._queue and not self._closing:
+                    self._ready.wait()
+                if not self._queue:
+                    return
+                job = self._queue.popleft()
+                if job._done.is_set():   # cancelled
+                    continue
+                job._started = True
+            job._run()
+            del job   # the finished job's value goes with its caller, not with an idle thread
 
 
 def set_jobs(count: int | None) -> None:
@@ -39,10 +141,13 @@ def jobs() -> int:
     return _state["jobs"] or os.cpu_count() or 1
 
 
-def pool() -> ThreadPoolExecutor:
+def pool() -> Pool:
     """The pool, created on the first call."""
     if _state["pool"] is None:
-        # Imported here: concurrent.futures (and the logging it loads) would cost every start-up.
-        from concurrent.futures import ThreadPoolExecutor
-        _state["pool"] = ThreadPoolExecutor(max_workers=jobs(), thread_name_prefix="gbump")
+        _state["pool"] = Pool(jobs())
     return _state["pool"]
+
+
+# The threads are daemons, so that a process whose last line leaves the pool idle still ends;
+# the interpreter's exit first lets them finish what they were given.
+atexit.register(close)

@@ -26,10 +26,12 @@ triangles dropped before any per-fragment work.
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 
 from gbump.model.values import holder
-from gbump.model.cache import digest
+from gbump.model.pipeline.raster import corner_max, corner_min
 from gbump.model.spec.bound_cache import stage_bounds
 from gbump.model.spec.fast_stage import fast_path_work, fragments_per_triangle
 from gbump.model.spec.fixedpoint import decode_signed, signed_code
@@ -43,8 +45,9 @@ __all__ = ["TILE", "cone_tile", "MapCones", "map_cones", "triangle_footprints", 
 
 TILE = 16  # texels per side of a cone tile, at most
 
-_CONES: dict = {}  # content digest of a map's normals -> MapCones; the most recently used last
-_CONES_KEPT = 16
+# prepared scene -> {object: MapCones}, dropped with the scene. Kept by the scene rather than by a
+# digest of the map: hashing a map's normals (and palette) takes half as long as measuring its cones.
+_CONES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def cone_tile(rows: int, cols: int, limit: int = TILE) -> int:
@@ -72,24 +75,12 @@ class MapCones:
 
 
 def map_cones(prepared, k: int) -> MapCones:
-    """The cones of object ``k``'s bump map, as the fragment stage sees its normals.
-
-    They depend only on what :func:`_map_cones` reads, so they are kept by the
-    digest of that: the same map in another scene or frame is not measured again.
-    """
-    cfg, bump = prepared.cfg, prepared.bump_maps[k]
-    palette = ("direct",)
-    if prepared.palettes is not None:
-        palette = (np.asarray(prepared.palettes[prepared.palette_of[k]].codes), np.asarray(prepared.palette_indices[k]))
-    key = digest(cfg.normal_bits, cfg.skip_unperturbed, np.asarray(bump.values), bump.filter, tuple(bump.repeat),
-                 *palette)
-    cones = _CONES.pop(key, None)
-    if cones is None:
-        cones = _map_cones(prepared, k)
-    _CONES[key] = cones
-    while len(_CONES) > _CONES_KEPT:
-        del _CONES[next(iter(_CONES))]
-    return cones
+    """The cones of object ``k``'s bump map, as the fragment stage sees its normals;
+    each is measured once per prepared scene."""
+    made = _CONES.setdefault(prepared, {})
+    if k not in made:
+        made[k] = _map_cones(prepared, k)
+    return made[k]
 
 
 def _map_cones(prepared, k: int) -> MapCones:
@@ -228,8 +219,8 @@ def _overlaps(coords, half, pixels):
     one axis: some pixel centre of 0 .. pixels-1 (pixel p's at (2p + 1)·half) is at or beyond
     its near end and some at or before its far end (a sliver between two centres counts)."""
     step = 2 * half
-    last = (coords.max(axis=1) - half) // step           # the last centre at or before the far end
-    first = -((half - coords.min(axis=1)) // step)       # the first centre at or after the near end
+    last = (corner_max(coords) - half) // step           # the last centre at or before the far end
+    first = -((half - corner_min(coords)) // step)       # the first centre at or after the near end
     return (last >= 0) & (first <= pixels - 1)
 
 
