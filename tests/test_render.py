@@ -16,7 +16,7 @@ from gbump.model.errors import GbumpError
 from gbump.model.metrics import compare_images, coverage_mask, error_image
 from gbump.model.spec.records import check_stream
 from gbump.model.spec.fixedpoint import unorm_code
-from gbump.model.pipeline.render import build_frame, compose, render_frame, render_scene
+from gbump.model.pipeline.render import build_frame, compose, put_rows, render_frame, render_scene
 from gbump.model.scene.description import load_scene, parse_scene
 from scene_files import scene_text
 
@@ -60,6 +60,21 @@ def test_stream_rebuilds_the_image():
     covered = np.zeros(SIZE[::-1], bool)
     covered[frags["y"], frags["x"]] = True
     assert np.all(rebuilt[covered] == 0) and np.array_equal(rebuilt[~covered], result.image[~covered])
+
+
+@pytest.mark.parametrize("dtype", [np.uint16, np.float64, np.int64])
+def test_put_rows_writes_what_indexing_writes(dtype):
+    rng = np.random.default_rng(7)
+    for pixels, count, width in ((1, 1, 3), (1000, 0, 3), (1000, 999, 3), (4096, 1500, 4)):
+        image = rng.integers(0, 4000, (pixels, width)).astype(dtype)
+        rows = rng.integers(0, 4000, (count, width)).astype(dtype)
+        if dtype == np.float64 and count:
+            rows.flat[:3] = (-0.0, np.nan, np.inf)    # written bit for bit
+        index = rng.permutation(pixels)[:count]
+        expected = image.copy()
+        expected[index] = rows
+        put_rows(image, index, np.asfortranarray(rows))   # rows of any layout
+        assert image.tobytes() == expected.tobytes()
 
 
 def test_depth_is_early_and_in_order():

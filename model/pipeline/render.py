@@ -42,7 +42,8 @@ from gbump.model.spec.records import FloatFragmentStream, FragmentStream
 from gbump.model.scene.description import Scene
 
 __all__ = ["MODES", "Frame", "Scan", "RenderResult", "render_scene", "scan_frame", "frame_part", "build_frame",
-           "render_frame", "compose", "add_time", "fixed_colors", "sum_stage_stats"]
+           "render_frame", "compose", "add_time", "fixed_colors", "sum_stage_stats",
+           "put_rows"]
 
 MODES = ("fixed", "float", "ideal")
 
@@ -148,8 +149,17 @@ def compose(size, x, y, colors, background) -> np.ndarray:
     last = np.full(height * width, -1, dtype=np.int64)
     np.maximum.at(last, pix, np.arange(len(pix)))
     written = np.flatnonzero(last >= 0)
-    image[written] = colors[last[written]]
+    put_rows(image, written, colors[last[written]])
     return image.reshape(height, width, 3)
+
+
+def put_rows(image, index, rows) -> None:
+    """``image[index] = rows`` for an image of rows (P, C) and no pixel twice in ``index``, each
+    row moved as one item of its C elements' bytes: indexing moves them one at a time, two to
+    three times slower (a shading part's colours, 65,536 pixels: 2.9 against 1.1 ms here)."""
+    rows = np.ascontiguousarray(rows, dtype=image.dtype)
+    item = np.dtype((np.void, image.dtype.itemsize * image.shape[1]))
+    image.view(item)[:, 0][index] = rows.view(item)[:, 0]
 
 
 def add_time(timings, name, start):

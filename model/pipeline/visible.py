@@ -41,8 +41,8 @@ from gbump.model.pipeline.compiled_raster import raster_band, raster_pieces
 from gbump.model.pipeline.compiled_spans import pieces, shown_spans
 from gbump.model.pipeline.interpolate import span_edges
 from gbump.model.pipeline.raster import Fragments, Spans, depth_buffer, raster_batches, row_bands
-from gbump.model.pipeline.render import (RenderResult, add_time, build_frame, frame_part, render_frame, scan_frame,
-                                         sum_stage_stats)
+from gbump.model.pipeline.render import (RenderResult, add_time, build_frame, frame_part, put_rows, render_frame,
+                                         scan_frame, sum_stage_stats)
 from gbump.model.pipeline.stream import fixed_fragments, fixed_triangles, float_triangles, fragment_parts
 from gbump.model.skip.frame import cull_frame_lights, frame_skip_report, object_cones
 from gbump.model.spec.compiled_stage import fragment_stage_compiled, kernel_available
@@ -313,7 +313,7 @@ def _stage(stage, image, stream, recorded, kept):
     high = low + (int(triangle[-1]) + 1 if len(triangle) else 0)
     part = FragmentStream(stream.cfg, stream.triangles[low:high], frag, stream.power_tables, stream.palette)
     colors = stage(part)
-    image[pix] = colors
+    put_rows(image, pix, colors)
     # Only the part's own run of triangles: a frame has thousands of parts.
     shaded = (low, np.bincount(triangle, minlength=high - low))
     if not kept:
