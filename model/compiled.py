@@ -22,6 +22,7 @@ cache shared with another kind of machine builds its own.
 from __future__ import annotations
 
 import ctypes
+import functools
 import os
 import shutil
 import threading
@@ -29,7 +30,7 @@ from pathlib import Path
 
 from gbump.model import cache
 
-__all__ = ["Kernel", "FLAGS"]
+__all__ = ["Kernel", "FLAGS", "processor"]
 
 FLAGS = ("-O3", "-march=native", "-std=c99", "-fPIC", "-shared", "-fwrapv", "-ffp-contract=off")
 
@@ -63,7 +64,7 @@ class Kernel:
         compiler = os.environ.get("CC") or "cc"
         if shutil.which(compiler) is None:
             return None
-        key = cache.digest(self.source.read_bytes(), FLAGS, compiler, _processor())[:16]
+        key = cache.digest(self.source.read_bytes(), FLAGS, compiler, processor())[:16]
         folder = cache.cache_dir("kernels")
         target = folder / f"{self.source.stem}-{key}.so"
         if target.is_file():
@@ -85,8 +86,10 @@ class Kernel:
         return target
 
 
-def _processor() -> str:
-    """This machine's processor, as ``-march=native`` sees it: its name and feature flags."""
+@functools.cache
+def processor() -> str:
+    """This machine's processor, as ``-march=native`` (and NumPy's BLAS, which picks its kernels by
+    it) sees it: its name and feature flags."""
     try:
         with open("/proc/cpuinfo") as f:
             lines = [line for line in f if line.startswith(("model name", "flags", "Features", "CPU part"))]

@@ -11,7 +11,6 @@ and no child process runs during it.
 from __future__ import annotations
 
 import functools
-import signal
 import threading
 
 __all__ = ["at_once"]
@@ -23,8 +22,11 @@ def at_once(function):
     def wrapper(*args, **kwargs):
         # Only where Python's own handler is in place: an embedding program (a test
         # runner, a notebook) that installed its own keeps it, and with it control.
-        if (threading.current_thread() is not threading.main_thread()
-                or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+        if threading.current_thread() is not threading.main_thread():
+            return function(*args, **kwargs)
+        import signal   # here: a render whose assets are cached never calls what is decorated
+
+        if signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
             return function(*args, **kwargs)
         signal.signal(signal.SIGINT, signal.SIG_DFL)
         try:

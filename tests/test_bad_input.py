@@ -281,8 +281,8 @@ _PALETTE = textwrap.dedent("""
     normals = np.random.default_rng(1).normal(size=(1 << 22, 3))
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     print("building", flush=True)
-    build_palette(EngineConfig(), normals)   # seconds in one NumPy sort of 4 M distinct normals
-    print("finished", flush=True)
+    while True:   # a build takes a second or two here: the interrupt comes during one, whatever the machine
+        build_palette(EngineConfig(), normals)
 """)
 
 

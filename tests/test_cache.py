@@ -36,7 +36,11 @@ def test_second_preparation_takes_the_assets_from_disk(tmp_path, monkeypatch):
     monkeypatch.setattr(prepare, "make_bump_map", refuse)
     monkeypatch.setattr(prepare, "bump_frames", refuse)
     monkeypatch.setattr(prepare, "vertex_tangents", refuse)
+    monkeypatch.setattr(prepare, "object_mesh", refuse)
     again = prepare.prepare_scene(scene, cfg)
+    for name in prepare._GEOMETRY_NAMES:
+        a, b = getattr(fresh.geometry, name), getattr(again.geometry, name)
+        assert np.array_equal(a, b) and a.dtype == b.dtype and a.shape == b.shape
     for a, b in zip(fresh.frames + fresh.tangents, again.frames + again.tangents, strict=True):
         assert np.array_equal(a, b) and a.dtype == b.dtype and a.shape == b.shape
     for a, b in zip(fresh.bump_maps, again.bump_maps):

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from gbump.model import cache
+from gbump.model.compiled import processor
 from gbump.model.values import holder
 from gbump.model.pipeline import geometry
 from gbump.model.scene import bumpmap, heightfield
@@ -24,7 +25,6 @@ from gbump.model.errors import SceneError
 from gbump.model.pipeline.geometry import SceneGeometry, bump_frames, vertex_tangents
 from gbump.model.pipeline.unit_switch import check_switches, vertex_switches
 from gbump.model.scene.mesh import Mesh, cylinder, rectangle, sphere, teapot, torus
-from gbump.model.scene.obj import read_obj
 from gbump.model.spec import palette as palette_module
 from gbump.model.spec.palette import Palette, build_palette
 from gbump.model.scene.description import Scene
@@ -36,8 +36,14 @@ _PALETTES: dict[str, Palette] = {}
 _ASSETS = cache.DiskCache("assets", 512 << 20)
 _MAP_CODE = b"".join(Path(m.__file__).read_bytes() for m in (bumpmap, heightfield))
 _PALETTE_CODE = Path(palette_module.__file__).read_bytes()
-# The triangles' bump frames and the vertices' tangents: NumPy's arithmetic and the geometry stage's code.
-_FRAME_CODE = (np.__version__.encode(), Path(geometry.__file__).read_bytes())
+# The scene's geometry with its triangles' bump frames and its vertices' tangents: the code that makes
+# the meshes (this module's object_mesh, the mesh kinds and the teapot's patches) and the geometry
+# stage's, NumPy (whose BLAS transforms the vertices) and, in the key, the processor (whose kernels it picks).
+_SCENE_FOLDER = Path(bumpmap.__file__).parent
+_GEOMETRY_CODE = (np.__version__.encode(), Path(__file__).read_bytes(), Path(geometry.__file__).read_bytes(),
+                  *((_SCENE_FOLDER / name).read_bytes()
+                    for name in ("mesh.py", "obj.py", "teapot.py", "data/teapot.txt")))
+_GEOMETRY_NAMES = ("positions", "normals", "uvs", "triangles", "vertex_object", "triangle_object")
 _FRAME_NAMES = ("t", "b", "n", "zero_area", "degenerate_uv")
 _TANGENT_NAMES = ("tu", "tv")
 
@@ -69,6 +75,8 @@ def object_mesh(obj, scene: Scene) -> Mesh:
     p = spec.params
     segments = f"{scene.source}: key '{obj.key}.segments'"
     if spec.kind == "obj":
+        from gbump.model.scene.obj import read_obj   # here: only a scene with a mesh file reads one
+
         mesh = read_obj(scene.base_dir / spec.file)
     elif spec.kind == "teapot":
         mesh = teapot(p["density"], f"{scene.source}: key '{obj.key}.density'")
@@ -96,24 +104,14 @@ def _check(scene: Scene, cfg: EngineConfig):
 
 def prepare_scene(scene: Scene, cfg: EngineConfig) -> PreparedScene:
     _check(scene, cfg)
-    meshes = [object_mesh(obj, scene) for obj in scene.objects]
-    offsets = np.cumsum([0] + [len(m.positions) for m in meshes])
-    geo = SceneGeometry(
-        positions=np.concatenate([m.positions for m in meshes]),
-        normals=np.concatenate([m.normals for m in meshes]),
-        uvs=np.concatenate([m.uvs for m in meshes]),
-        triangles=np.concatenate([m.triangles + o for m, o in zip(meshes, offsets)]).astype(np.int64),
-        vertex_object=np.repeat(np.arange(len(meshes)), [len(m.positions) for m in meshes]),
-        triangle_object=np.repeat(np.arange(len(meshes)), [len(m.triangles) for m in meshes]),
-        objects=list(scene.objects),
-    )
-    frames, tangents = _frames(geo)
+    geo, frames, tangents = _geometry(scene)
     where = [f"{scene.source}: {obj.key}" for obj in scene.objects]
-    maps = [_bump_map(obj.bump, scene.base_dir, w + ".bump") for obj, w in zip(scene.objects, where)]
+    made = [_bump_map(obj.bump, scene.base_dir, w + ".bump") for obj, w in zip(scene.objects, where)]
+    maps = [bump for bump, _ in made]
     textures = [make_texture(obj.material, scene.base_dir, w + ".material") for obj, w in zip(scene.objects, where)]
     palettes = palette_of = indices = None
     if cfg.normal_source == "palette":
-        keys = [_map_key(cfg, m) for m in maps]
+        keys = [f"{content}/{bump.values.shape}/{cfg.palette_index_bits}/{cfg.normal_bits}" for bump, content in made]
         distinct = list(dict.fromkeys(keys))
         palettes = [_palette(cfg, key, maps[keys.index(key)]) for key in distinct]
         palette_of = [distinct.index(key) for key in keys]
@@ -122,36 +120,64 @@ def prepare_scene(scene: Scene, cfg: EngineConfig) -> PreparedScene:
     return PreparedScene(scene, cfg, geo, frames, tangents, maps, textures, palettes, palette_of, indices, unit_off)
 
 
-def _frames(geo: SceneGeometry) -> tuple[tuple, tuple]:
-    """``bump_frames`` and ``vertex_tangents`` of the geometry, kept on disk by its vertices and triangles."""
-    key = cache.digest(geo.positions, geo.uvs, geo.triangles, *_FRAME_CODE)
-    entry = _ASSETS.load(key)
-    if entry is not None and set(entry) == {*_FRAME_NAMES, *_TANGENT_NAMES}:
-        return tuple(entry[name] for name in _FRAME_NAMES), tuple(entry[name] for name in _TANGENT_NAMES)
+def _geometry(scene: Scene) -> tuple[SceneGeometry, tuple, tuple]:
+    """The objects' meshes in world space as one :class:`SceneGeometry`, its triangles'
+    ``bump_frames`` and its vertices' ``vertex_tangents``, kept on disk by what makes them: each
+    object's mesh description, transform and mesh file, and :data:`_GEOMETRY_CODE`. (Making the
+    meshes, and hashing them to find their frames, took most of a preparation.)"""
+    objects = scene.objects
+    try:
+        files = [(scene.base_dir / obj.mesh.file).read_bytes() if obj.mesh.kind == "obj" else b"" for obj in objects]
+    except OSError:
+        files = None   # not kept: read_obj names what is wrong with the file
+    if files is not None:
+        described = (part for obj, file in zip(objects, files) for part in (repr(obj.mesh), obj.transform, file))
+        key = cache.digest(*described, *_GEOMETRY_CODE, processor())
+        entry = _ASSETS.load(key)
+        if entry is not None and set(entry) == {*_GEOMETRY_NAMES, *_FRAME_NAMES, *_TANGENT_NAMES}:
+            geo = SceneGeometry(*(entry[name] for name in _GEOMETRY_NAMES), objects=list(objects))
+            return geo, tuple(entry[name] for name in _FRAME_NAMES), tuple(entry[name] for name in _TANGENT_NAMES)
+    meshes = [object_mesh(obj, scene) for obj in objects]
+    offsets = np.cumsum([0] + [len(m.positions) for m in meshes])
+    geo = SceneGeometry(
+        positions=np.concatenate([m.positions for m in meshes]),
+        normals=np.concatenate([m.normals for m in meshes]),
+        uvs=np.concatenate([m.uvs for m in meshes]),
+        triangles=np.concatenate([m.triangles + o for m, o in zip(meshes, offsets)]).astype(np.int64),
+        vertex_object=np.repeat(np.arange(len(meshes)), [len(m.positions) for m in meshes]),
+        triangle_object=np.repeat(np.arange(len(meshes)), [len(m.triangles) for m in meshes]),
+        objects=list(objects),
+    )
     frames = bump_frames(geo.positions, geo.uvs, geo.triangles)
     tangents = vertex_tangents(geo.positions, geo.triangles, frames)
-    _ASSETS.store(key, dict(zip(_FRAME_NAMES + _TANGENT_NAMES, frames + tangents)))
-    return frames, tangents
+    if files is not None:
+        arrays = [getattr(geo, name) for name in _GEOMETRY_NAMES] + list(frames + tangents)
+        _ASSETS.store(key, dict(zip(_GEOMETRY_NAMES + _FRAME_NAMES + _TANGENT_NAMES, arrays)))
+    return geo, frames, tangents
 
 
-def _map_key(cfg, bump: BumpMap) -> str:
-    digest = hashlib.sha256(bump.values.tobytes()).hexdigest()
-    return f"{digest}/{bump.values.shape}/{cfg.palette_index_bits}/{cfg.normal_bits}"
+def _content(bump: BumpMap) -> str:
+    """The digest of a map's normals, by which palettes are kept: one per distinct map."""
+    return hashlib.sha256(bump.values.tobytes()).hexdigest()
 
 
-def _bump_map(spec, base_dir, where) -> BumpMap:
-    """``make_bump_map``, its normals kept on disk by the map's description (and image file)."""
+def _bump_map(spec, base_dir, where) -> tuple[BumpMap, str]:
+    """``make_bump_map`` and the :func:`_content` of its normals, both kept on disk by the map's
+    description (and image file): hashing the normals again at each preparation took as long as
+    the rest of it."""
     try:
         source = (Path(base_dir) / spec.file).read_bytes() if spec.file else b""
     except OSError:
-        return make_bump_map(spec, base_dir, where)   # which names what is wrong with the file
+        bump = make_bump_map(spec, base_dir, where)   # which names what is wrong with the file
+        return bump, _content(bump)
     key = cache.digest(repr(spec), source, _MAP_CODE)
     entry = _ASSETS.load(key)
-    if entry is not None:
-        return BumpMap(entry["normals"], spec.repeat, spec.filter)
+    if entry is not None and set(entry) == {"normals", "content"}:
+        return BumpMap(entry["normals"], spec.repeat, spec.filter), str(entry["content"])
     bump = make_bump_map(spec, base_dir, where)
-    _ASSETS.store(key, {"normals": bump.values})
-    return bump
+    content = _content(bump)
+    _ASSETS.store(key, {"normals": bump.values, "content": np.array(content)})
+    return bump, content
 
 
 def _palette(cfg, key, bump: BumpMap) -> Palette:

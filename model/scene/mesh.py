@@ -15,7 +15,6 @@ import numpy as np
 
 from gbump.model.values import holder
 from gbump.model.errors import SceneError
-from gbump.model.scene.teapot import teapot_control_points
 
 POSITION_LIMIT = 1e6
 
@@ -152,6 +151,8 @@ def teapot(density=8, where="teapot") -> Mesh:
     give zero-area triangles, which the geometry stage counts and skips.
     """
     _segments(density, density, where)
+    from gbump.model.scene.teapot import teapot_control_points   # here: a scene without a teapot loads no patches
+
     patches, vertices = teapot_control_points()
     control = vertices[patches].reshape(-1, 4, 4, 3)
     u, v = _grid(density, density)
