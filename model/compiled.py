@@ -30,7 +30,7 @@ from pathlib import Path
 
 from gbump.model import cache
 
-__all__ = ["Kernel", "FLAGS", "processor"]
+__all__ = ["Kernel", "FLAGS", "processor", "platform_libc"]
 
 FLAGS = ("-O3", "-march=native", "-std=c99", "-fPIC", "-shared", "-fwrapv", "-ffp-contract=off")
 
@@ -98,3 +98,11 @@ def processor() -> str:
         import platform
 
         return f"{platform.machine()} {platform.processor()}"
+
+
+def platform_libc() -> str:
+    """The C library's name and version ("glibc 2.36"), or "" where the system does not say."""
+    try:
+        return os.confstr("CS_GNU_LIBC_VERSION") or ""
+    except (ValueError, OSError, AttributeError):
+        return ""

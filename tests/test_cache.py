@@ -38,18 +38,45 @@ def test_second_preparation_takes_the_assets_from_disk(tmp_path, monkeypatch):
     monkeypatch.setattr(prepare, "vertex_tangents", refuse)
     monkeypatch.setattr(prepare, "object_mesh", refuse)
     again = prepare.prepare_scene(scene, cfg)
-    for name in prepare._GEOMETRY_NAMES:
-        a, b = getattr(fresh.geometry, name), getattr(again.geometry, name)
-        assert np.array_equal(a, b) and a.dtype == b.dtype and a.shape == b.shape
-    for a, b in zip(fresh.frames + fresh.tangents, again.frames + again.tangents, strict=True):
-        assert np.array_equal(a, b) and a.dtype == b.dtype and a.shape == b.shape
-    for a, b in zip(fresh.bump_maps, again.bump_maps):
-        assert np.array_equal(a.values, b.values) and a.values.dtype == b.values.dtype
-    for a, b in zip(fresh.palettes, again.palettes):
+    geometry = [getattr(p.geometry, name) for p in (fresh, again) for name in prepare._GEOMETRY_NAMES]
+    half = len(geometry) // 2
+    for a, b in zip(geometry[:half] + list(fresh.frames + fresh.tangents),
+                    geometry[half:] + list(again.frames + again.tangents), strict=True):
+        assert _same(a, b)
+    for a, b in zip(fresh.bump_maps, again.bump_maps, strict=True):
+        assert _same(a.values, b.values)
+    assert again.palette_of == fresh.palette_of
+    for a, b in zip(fresh.palettes, again.palettes, strict=True):
         for name in ("normals", "codes", "indices"):
-            assert np.array_equal(getattr(a, name), getattr(b, name))
-            assert getattr(a, name).dtype == getattr(b, name).dtype
+            assert _same(getattr(a, name), getattr(b, name))
         assert (a.mean_error_deg, a.max_error_deg) == (b.mean_error_deg, b.max_error_deg)
+
+
+def _same(a, b) -> bool:
+    """Equal bit for bit (-0.0 is not 0.0), in dtype and shape."""
+    return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
+
+
+def test_a_kept_geometry_is_that_of_the_objects_transform_and_mesh_file(tmp_path, monkeypatch):
+    monkeypatch.setenv("GBUMP_CACHE", str(tmp_path / "cache"))
+    obj = "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nf 1/1 2/2 3/3\n"
+    (tmp_path / "m.obj").write_text(obj)
+    scene_file = tmp_path / "s.toml"
+    text = ('[camera]\nposition = [0, 0, 4]\nup = [0, 1, 0]\n[[light]]\ntype = "distant"\ndirection = [0, 0, 1]\n'
+            '[[object]]\nmesh = "obj"\nfile = "m.obj"\n')
+    cfg = EngineConfig(normal_source="direct")
+
+    def positions(scene_text):
+        scene_file.write_text(scene_text)
+        return prepare.prepare_scene(load_scene(scene_file), cfg).geometry.positions
+
+    first = positions(text)
+    assert _same(positions(text), first)                              # kept
+    (tmp_path / "m.obj").write_text(obj.replace("v 1 1 0", "v 1 2 0"))
+    assert positions(text)[2].tolist() == [1.0, 2.0, 0.0]             # another file: made anew
+    (tmp_path / "m.obj").write_text(obj)
+    assert positions(text + "scale = 2\n")[0].tolist() == [-2.0, -2.0, 0.0]   # another transform
+    assert _same(positions(text), first)
 
 
 def test_second_bound_comes_from_disk_equal_to_the_derivation(tmp_path, monkeypatch):

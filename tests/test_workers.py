@@ -1,9 +1,14 @@
 """The model's thread pool: calls run on its threads, side by side, their values and errors
 handed back in order; a job no thread has taken can be dropped; shutting down ends the threads."""
 
+import gc
+import os
+import signal
 import subprocess
 import sys
 import threading
+import time
+import weakref
 
 import pytest
 
@@ -69,6 +74,7 @@ def test_shutdown_finishes_the_work_given_then_ends_the_threads():
     jobs = [pool.submit(gate.wait, 10) for _ in range(4)]
     threading.Timer(0.2, gate.set).start()
     pool.shutdown(wait=True)
+    assert all(job._done.wait(10) for job in jobs)   # a job lost by the shutdown fails here, rather than hangs
     assert all(job.result() is True for job in jobs)
     assert not {"test-pool_0", "test-pool_1"} & {t.name for t in threading.enumerate()}
     with pytest.raises(RuntimeError, match="shut down"):
@@ -88,7 +94,73 @@ def test_the_model_pool_is_as_wide_as_asked_and_made_anew_when_the_width_changes
         workers.set_jobs(None)
 
 
-def test_a_process_that_leaves_the_pool_open_still_ends():
-    child = "from gbump.model.pipeline import workers; print(workers.pool().submit(sum, [1, 2]).result())"
+def test_a_job_dropped_is_never_run_though_a_thread_reaches_it_as_it_is_dropped(monkeypatch):
+    entered, gate, ran, outcome = threading.Event(), threading.Event(), [], []
+
+    class SlowEvent(threading.Event):
+        def set(self):   # holds the drop between taking the job's call and marking it done
+            entered.set()
+            time.sleep(0.3)
+            super().set()
+
+    pool = Pool(1)
+    try:
+        pool.submit(gate.wait, 10)   # holds the one thread
+        with monkeypatch.context() as patched:
+            patched.setattr(workers.threading, "Event", SlowEvent)
+            later = pool.submit(ran.append, 1)
+        dropping = threading.Thread(target=lambda: outcome.append(later.cancel()))
+        dropping.start()
+        assert entered.wait(10)
+        gate.set()                   # the thread now looks for its next job while it is being dropped
+        dropping.join()
+        with pytest.raises(Cancelled):
+            later.result()
+    finally:
+        gate.set()
+        pool.shutdown()
+    assert outcome == [True] and ran == []
+
+
+def test_a_failed_job_keeps_nothing_of_its_call_alive():
+    class Big:
+        pass
+
+    def fail(value):
+        raise ValueError(value)
+
+    pool = Pool(1)
+    try:
+        gc.disable()   # as the command's start-up runs: only reference counts free what is let go
+        value = Big()
+        alive = weakref.ref(value)
+        job = pool.submit(fail, value)
+        del value
+        with pytest.raises(ValueError):
+            job.result()
+        del job
+        assert alive() is None
+    finally:
+        gc.enable()
+        pool.shutdown()
+
+
+def test_a_forked_child_makes_its_own_pool():
+    first = workers.pool()
+    assert first.submit(sum, [1, 2]).result() == 3
+    child = os.fork()
+    if child == 0:   # the child: none of the parent's pool threads run here
+        signal.alarm(20)   # a child that hangs on the parent's pool ends, and the test fails
+        try:
+            ok = workers.pool() is not first and workers.pool().submit(sum, [3, 4]).result() == 7
+        finally:
+            os._exit(0 if locals().get("ok") else 1)
+    _, status = os.waitpid(child, 0)
+    assert os.waitstatus_to_exitcode(status) == 0
+
+
+def test_a_process_that_leaves_the_pool_open_still_ends_once_its_work_is_done():
+    child = ("import time; from gbump.model.pipeline import workers; print(workers.pool().submit(sum, [1, 2]).result());"
+             " workers.pool().submit(lambda: (time.sleep(0.3), print('finished', flush=True)))")
     done = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True, timeout=60)
-    assert (done.returncode, done.stdout, done.stderr) == (0, "3\n", "")
+    assert (done.returncode, done.stdout, done.stderr) == (0, "3\nfinished\n", "")

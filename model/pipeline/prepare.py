@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from gbump.model import cache
-from gbump.model.compiled import processor
+from gbump.model import files
+from gbump.model.compiled import platform_libc, processor
 from gbump.model.values import holder
 from gbump.model.pipeline import geometry
 from gbump.model.scene import bumpmap, heightfield
@@ -37,12 +38,15 @@ _ASSETS = cache.DiskCache("assets", 512 << 20)
 _MAP_CODE = b"".join(Path(m.__file__).read_bytes() for m in (bumpmap, heightfield))
 _PALETTE_CODE = Path(palette_module.__file__).read_bytes()
 # The scene's geometry with its triangles' bump frames and its vertices' tangents: the code that makes
-# the meshes (this module's object_mesh, the mesh kinds and the teapot's patches) and the geometry
-# stage's, NumPy (whose BLAS transforms the vertices) and, in the key, the processor (whose kernels it picks).
-_SCENE_FOLDER = Path(bumpmap.__file__).parent
-_GEOMETRY_CODE = (np.__version__.encode(), Path(__file__).read_bytes(), Path(geometry.__file__).read_bytes(),
-                  *((_SCENE_FOLDER / name).read_bytes()
-                    for name in ("mesh.py", "obj.py", "teapot.py", "data/teapot.txt")))
+# and checks the meshes (this module's object_mesh, the mesh kinds, the OBJ reader and what it checks
+# with, the teapot's patches) and the geometry stage's; NumPy, whose BLAS transforms the vertices, and
+# the C library, whose functions its sines and cosines may call; and, in the key, the processor, by
+# which both pick their code.
+_MODEL_FOLDER = Path(files.__file__).parent
+_GEOMETRY_CODE = (np.__version__.encode(), platform_libc().encode(),
+                  *((_MODEL_FOLDER / name).read_bytes()
+                    for name in ("pipeline/prepare.py", "pipeline/geometry.py", "scene/mesh.py", "scene/obj.py",
+                                 "scene/teapot.py", "scene/data/teapot.txt", "scene/toml_reader.py", "files.py")))
 _GEOMETRY_NAMES = ("positions", "normals", "uvs", "triangles", "vertex_object", "triangle_object")
 _FRAME_NAMES = ("t", "b", "n", "zero_area", "degenerate_uv")
 _TANGENT_NAMES = ("tu", "tv")
@@ -126,12 +130,9 @@ def _geometry(scene: Scene) -> tuple[SceneGeometry, tuple, tuple]:
     object's mesh description, transform and mesh file, and :data:`_GEOMETRY_CODE`. (Making the
     meshes, and hashing them to find their frames, took most of a preparation.)"""
     objects = scene.objects
-    try:
-        files = [(scene.base_dir / obj.mesh.file).read_bytes() if obj.mesh.kind == "obj" else b"" for obj in objects]
-    except OSError:
-        files = None   # not kept: read_obj names what is wrong with the file
-    if files is not None:
-        described = (part for obj, file in zip(objects, files) for part in (repr(obj.mesh), obj.transform, file))
+    sources = _mesh_files(scene)
+    if sources is not None:
+        described = (part for obj, source in zip(objects, sources) for part in (repr(obj.mesh), obj.transform, source))
         key = cache.digest(*described, *_GEOMETRY_CODE, processor())
         entry = _ASSETS.load(key)
         if entry is not None and set(entry) == {*_GEOMETRY_NAMES, *_FRAME_NAMES, *_TANGENT_NAMES}:
@@ -150,7 +151,7 @@ def _geometry(scene: Scene) -> tuple[SceneGeometry, tuple, tuple]:
     )
     frames = bump_frames(geo.positions, geo.uvs, geo.triangles)
     tangents = vertex_tangents(geo.positions, geo.triangles, frames)
-    if files is not None:
+    if sources is not None and _mesh_files(scene) == sources:   # (a file changed meanwhile: its key is not this)
         arrays = [getattr(geo, name) for name in _GEOMETRY_NAMES] + list(frames + tangents)
         _ASSETS.store(key, dict(zip(_GEOMETRY_NAMES + _FRAME_NAMES + _TANGENT_NAMES, arrays)))
     return geo, frames, tangents
@@ -159,6 +160,16 @@ def _geometry(scene: Scene) -> tuple[SceneGeometry, tuple, tuple]:
 def _content(bump: BumpMap) -> str:
     """The digest of a map's normals, by which palettes are kept: one per distinct map."""
     return hashlib.sha256(bump.values.tobytes()).hexdigest()
+
+
+def _mesh_files(scene: Scene) -> list[bytes] | None:
+    """The bytes of each object's mesh file (empty for a built-in kind), or None if one cannot be
+    read (the geometry is then made and not kept: ``read_obj`` names what is wrong with the file)."""
+    try:
+        return [(scene.base_dir / obj.mesh.file).read_bytes() if obj.mesh.kind == "obj" else b""
+                for obj in scene.objects]
+    except OSError:
+        return None
 
 
 def _bump_map(spec, base_dir, where) -> tuple[BumpMap, str]:

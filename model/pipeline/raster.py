@@ -178,7 +178,7 @@ def _edges(source, weights, clipped, x, y, z, w, area, size, half):
 
 def corner_min(values):
     """The least of each row's three ``values`` (S, 3): column by column, as NumPy's ``min(axis=1)``
-    over an axis of three takes ten times as long."""
+    over an axis of three takes over ten times as long."""
     return np.minimum(np.minimum(values[:, 0], values[:, 1]), values[:, 2])
 
 

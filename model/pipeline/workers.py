@@ -40,24 +40,32 @@ class Job:
     def result(self):
         self._done.wait()
         if self._error is not None:
-            raise self._error
+            try:
+                raise self._error
+            finally:
+                self = None   # the error's traceback holds this frame: no cycle back to the job
         return self._value
 
     def cancel(self) -> bool:
         """Drop the job if no thread has taken it yet (its result then raises :class:`Cancelled`)."""
-        with _lock:
+        with _lock:   # done is set under the lock, so that no thread takes the job once it is dropped
             if self._started or self._done.is_set():
                 return False
             self._call, self._error = None, Cancelled()
-        self._done.set()
+            self._done.set()
         return True
 
     def _run(self):
         try:
-            self._value = self._call()
+            value = self._call()
         except BaseException as e:   # handed to the caller of result(), as the pool's thread has no one to tell
-            self._error = e
-        self._call = None
+            self._call, self._error = None, e
+            self._done.set()
+            # The error's traceback holds this frame, which holds the job: without this the job, the
+            # error and the failed call's arrays would stay until the cyclic collector came.
+            self = None
+            return
+        self._call, self._value = None, value
         self._done.set()
 
 
@@ -148,6 +156,15 @@ def pool() -> Pool:
     return _state["pool"]
 
 
+def _forget_after_fork():
+    # A forked child has none of the pool's threads, and one of them may have held the lock
+    # at the fork: the child starts without a pool, as a new process does.
+    global _lock
+    _lock = threading.Lock()
+    _state["pool"] = None
+
+
 # The threads are daemons, so that a process whose last line leaves the pool idle still ends;
 # the interpreter's exit first lets them finish what they were given.
 atexit.register(close)
+os.register_at_fork(after_in_child=_forget_after_fork)

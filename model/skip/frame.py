@@ -46,7 +46,8 @@ __all__ = ["TILE", "cone_tile", "MapCones", "map_cones", "triangle_footprints", 
 TILE = 16  # texels per side of a cone tile, at most
 
 # prepared scene -> {object: MapCones}, dropped with the scene. Kept by the scene rather than by a
-# digest of the map: hashing a map's normals (and palette) takes half as long as measuring its cones.
+# digest of the map: hashing a map's normals and palette took half as long as measuring its cones,
+# at every frame, and a process's one frame paid for both.
 _CONES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
