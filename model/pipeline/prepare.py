@@ -15,7 +15,6 @@ from pathlib import Path
 import numpy as np
 
 from gbump.model import cache
-from gbump.model import files
 from gbump.model.compiled import platform_libc, processor
 from gbump.model.values import holder
 from gbump.model.pipeline import geometry
@@ -42,7 +41,7 @@ _PALETTE_CODE = Path(palette_module.__file__).read_bytes()
 # with, the teapot's patches) and the geometry stage's; NumPy, whose BLAS transforms the vertices, and
 # the C library, whose functions its sines and cosines may call; and, in the key, the processor, by
 # which both pick their code.
-_MODEL_FOLDER = Path(files.__file__).parent
+_MODEL_FOLDER = Path(__file__).parents[1]
 _GEOMETRY_CODE = (np.__version__.encode(), platform_libc().encode(),
                   *((_MODEL_FOLDER / name).read_bytes()
                     for name in ("pipeline/prepare.py", "pipeline/geometry.py", "scene/mesh.py", "scene/obj.py",

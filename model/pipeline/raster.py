@@ -29,8 +29,8 @@ from gbump.model.pipeline.clipping import clip_triangles
 from gbump.model.config import EngineConfig
 
 __all__ = ["Setup", "Spans", "Fragments", "setup_triangles", "join_setups", "depth_buffer", "raster_batches",
-           "rasterize", "row_bands", "coverage", "span_bounds", "depth_slopes", "window_coords", "corner_min",
-           "corner_max"]
+           "rasterize", "row_bands", "coverage", "span_bounds", "depth_slopes", "window_coords",
+           "corner_min", "corner_max"]
 
 _BATCH_AREA = 1 << 21  # candidate pixels per rasterization pass
 

@@ -42,8 +42,7 @@ from gbump.model.spec.records import FloatFragmentStream, FragmentStream
 from gbump.model.scene.description import Scene
 
 __all__ = ["MODES", "Frame", "Scan", "RenderResult", "render_scene", "scan_frame", "frame_part", "build_frame",
-           "render_frame", "compose", "add_time", "fixed_colors", "sum_stage_stats",
-           "put_rows"]
+           "render_frame", "compose", "add_time", "fixed_colors", "sum_stage_stats", "put_rows"]
 
 MODES = ("fixed", "float", "ideal")
 
@@ -155,8 +154,8 @@ def compose(size, x, y, colors, background) -> np.ndarray:
 
 def put_rows(image, index, rows) -> None:
     """``image[index] = rows`` for an image of rows (P, C) and no pixel twice in ``index``, each
-    row moved as one item of its C elements' bytes: indexing moves them one at a time, two to
-    three times slower (a shading part's colours, 65,536 pixels: 2.9 against 1.1 ms here)."""
+    row moved as one item of its C elements' bytes: indexing moves them one at a time, about three
+    times slower (65,536 rows at random pixels of a 1024² image: 4.9 against 1.7 ms, docs/benchmarks.md)."""
     rows = np.ascontiguousarray(rows, dtype=image.dtype)
     item = np.dtype((np.void, image.dtype.itemsize * image.shape[1]))
     image.view(item)[:, 0][index] = rows.view(item)[:, 0]
